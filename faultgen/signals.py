@@ -1,0 +1,151 @@
+"""The :class:`Signals` container of one simulated (or measured) run and its Parquet I/O.
+
+A run is a set of equally sampled channels, named ``<bearing>_<quantity>_<unit>``
+in lower case (DESIGN.md, "One run"), plus metadata: the sampling rate, the
+resolved recipe, the scenario and the characteristic frequencies of the machine.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+SCHEMA_VERSION = 1
+METADATA_KEY = b"faultgen"
+
+#: Channel quantities per bearing, in the column order of the one-run schema.
+CHANNEL_QUANTITIES = (
+    "x_m", "y_m", "z_m",
+    "ax_m_s2", "ay_m_s2", "az_m_s2",
+    "radial_force_n", "axial_force_n",
+)
+BEARINGS = ("B1", "B2", "B3", "B4")
+
+
+def channel_names(bearings=BEARINGS) -> list[str]:
+    """Column names of the one-run schema, ``b1_x_m`` ... ``b4_axial_force_n``."""
+    return [f"{b.lower()}_{q}" for b in bearings for q in CHANNEL_QUANTITIES]
+
+
+@dataclass
+class Signals:
+    """Sampled channels of one run.
+
+    Parameters
+    ----------
+    channels : dict of str to ndarray
+        One 1-D float array per channel, all of the same length; SI units as the
+        channel name says (``_m``, ``_m_s2``, ``_n``).
+    fs_hz : float
+        Sampling rate, Hz.
+    metadata : dict
+        JSON-serialisable metadata. Keys written by :func:`faultgen.simulate`:
+        ``recipe`` (resolved recipe as a dict), ``scenario`` (the labels),
+        ``machine`` (characteristic frequencies of the machine, independent of
+        the fault), ``fault_lines`` (lines of the active fault, for plots only;
+        never read by feature extraction), ``faultgen_version``,
+        ``schema_version``.
+    """
+
+    channels: dict[str, np.ndarray]
+    fs_hz: float
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        lengths = {len(v) for v in self.channels.values()}
+        if len(lengths) > 1:
+            raise ValueError(f"channels have different lengths: {sorted(lengths)}")
+        if not self.fs_hz > 0:
+            raise ValueError(f"fs_hz must be > 0, got {self.fs_hz!r}")
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples per channel."""
+        return len(next(iter(self.channels.values()))) if self.channels else 0
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the record, s."""
+        return self.n_samples / self.fs_hz
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Sample times, s, starting at 0 (the end of the discarded settling time)."""
+        return np.arange(self.n_samples) / self.fs_hz
+
+    @property
+    def machine(self) -> dict:
+        """Characteristic frequencies of the machine (see :func:`faultgen.frequencies`)."""
+        return self.metadata.get("machine", {})
+
+    def to_frame(self):
+        """The run as a :class:`pandas.DataFrame`: ``time_s`` then one column per channel."""
+        import pandas as pd
+
+        data = {"time_s": self.time_s}
+        data.update({k: np.asarray(v, dtype=np.float32) for k, v in self.channels.items()})
+        return pd.DataFrame(data)
+
+    def to_parquet(self, path: str | os.PathLike) -> Path:
+        """Write the one-run Parquet file atomically (temporary name, then rename).
+
+        Columns: ``time_s`` (float64) and one float32 column per channel. The
+        file's key-value metadata key ``faultgen`` holds the JSON metadata with
+        ``fs_hz`` and ``schema_version`` added.
+        """
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        path = Path(path)
+        arrays = [pa.array(self.time_s, type=pa.float64())]
+        names = ["time_s"]
+        for name, values in self.channels.items():
+            arrays.append(pa.array(np.asarray(values, dtype=np.float32), type=pa.float32()))
+            names.append(name)
+        meta = dict(self.metadata)
+        meta["fs_hz"] = float(self.fs_hz)
+        meta.setdefault("schema_version", SCHEMA_VERSION)
+        table = pa.Table.from_arrays(arrays, names=names)
+        table = table.replace_schema_metadata({METADATA_KEY: json.dumps(meta, default=_json_default)})
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        try:
+            pq.write_table(table, tmp, compression="zstd")
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
+
+    @classmethod
+    def from_parquet(cls, path: str | os.PathLike) -> "Signals":
+        """Read a one-run Parquet file written by :meth:`to_parquet`."""
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(path)
+        raw = (table.schema.metadata or {}).get(METADATA_KEY)
+        meta = json.loads(raw) if raw else {}
+        names = [n for n in table.column_names if n != "time_s"]
+        channels = {n: table.column(n).to_numpy() for n in names}
+        fs = meta.get("fs_hz")
+        if fs is None and "time_s" in table.column_names and table.num_rows > 1:
+            t = table.column("time_s").to_numpy()
+            fs = 1.0 / float(np.median(np.diff(t)))
+        return cls(channels=channels, fs_hz=float(fs), metadata=meta)
+
+
+def _json_default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Mapping):
+        return dict(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
