@@ -1,0 +1,400 @@
+"""One feature row per run: :func:`extract_features` and its :class:`FeatureConfig`.
+
+Inputs are the channels, the sampling rate and the machine's characteristic
+frequencies of a :class:`faultgen.signals.Signals` (``signals.machine``) and nothing
+else: the scenario, the fault lines and the recipe in ``signals.metadata`` are never
+read, so the label cannot reach the features, and every run of the same channel set and
+machine gets the same columns whatever its fault.
+
+Column names
+------------
+Lower case ``[a-z0-9_]`` (SQL identifiers without quoting), ``__`` between fields,
+the unit (or ``db``) last. ``<ch>`` is the channel name, ``<u>`` its unit
+(``m``, ``m_s2``, ``n``; ``au`` when the name carries none)::
+
+    <ch>__mean_<u> | __rms_<u> | __peak_<u> | __peak_to_peak_<u>   time statistics
+    <ch>__crest_factor | __skewness | __kurtosis                    (about the mean)
+    <ch>__spec__<line>__amp_<u>       line amplitude, Hann spectrum, interpolated
+    <ch>__spec__<line>__snr_db        line power / local noise power of one bin, dB
+    <ch>__sb__<hyp>__db_re_feng       sideband energy Feng +- k fd re the Feng line, dB
+    <ch>__ordspec__o<lo>_<hi>__rms_<u>   RMS in the band lo..hi orders of the input shaft
+    <ch>__envband__lo_hz | __hi_hz | __sk   envelope band (fast kurtogram) and its SK
+    <ch>__env__<line>__amp_<u>        line amplitude in the envelope spectrum
+    <ch>__env__<line>__snr_db         envelope line / local floor, dB
+    <ch>__ordenv__o<lo>_<hi>__rms_<u>    envelope-spectrum RMS per order band
+
+``<line>`` and ``<hyp>`` are listed in :mod:`faultgen.features.lines`; order-band edges
+are written with 3 significant digits, ``.`` as ``p`` (``o0p25_0p354``). Examples:
+``b1_ax_m_s2__spec__bpfi_in__amp_m_s2``, ``b3_radial_force_n__env__fc_out__snr_db``,
+``b1_ay_m_s2__sb__inner_l09_in__db_re_feng``.
+
+NaN appears only (i) for a line, sideband set or order band that lies above the
+Nyquist frequency and (ii) for the crest factor, skewness and kurtosis of a constant
+channel (undefined).
+
+Column count (paper machine, Z = 10, defaults): 169 per channel of the default subset
+(accelerations and bearing forces, 20 of the 32 channels), 3380 in all.
+Change the set with :class:`FeatureConfig`, e.g. ``FeatureConfig(quantities=None)``
+(all channels), ``FeatureConfig(channels=('b1_ax_m_s2',))``,
+``FeatureConfig(mesh_sidebands=False)`` (drops the 2 x 28 ``feng_p/m`` lines of each
+channel), ``FeatureConfig(ball_orders=(2,), inner_orders=(9, 11))``.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..signals import BEARINGS, CHANNEL_QUANTITIES
+from .envelope import _envelope_from_rfft, _tapered_rfft, choose_band
+from .lines import ChannelLines, bearing_of_channel, channel_lines, max_rate_hz
+from .sidebands import sideband_indicators
+from .spectra import AmplitudeSpectrum, amplitude_spectrum, band_rms, measure_lines
+from .statistics import STATISTICS, time_statistics
+
+__all__ = [
+    "DEFAULT_QUANTITIES",
+    "ORDER_BAND_EDGES",
+    "ENVELOPE_ORDER_BAND_EDGES",
+    "FeatureConfig",
+    "ChannelPlan",
+    "plan_features",
+    "feature_names",
+    "extract_features",
+    "channel_unit",
+]
+
+#: Default channel subset: the accelerations (what a sensor measures) and the bearing
+#: forces of every bearing. Displacements are left out: their spectra are those of the
+#: accelerations divided by (2 pi f)**2 and add no line the accelerations lack.
+DEFAULT_QUANTITIES = ("ax_m_s2", "ay_m_s2", "az_m_s2", "radial_force_n", "axial_force_n")
+
+#: Half-octave order bands 0.25 .. 128 orders of the input shaft (18 bands): shaft
+#: harmonics, bearing lines (4-6 orders), the mesh (teeth of the pinion, 26) and 2 x mesh.
+ORDER_BAND_EDGES = tuple(2.0 ** (k / 2.0) for k in range(-4, 15))
+
+#: Half-octave order bands of the envelope spectrum, 0.0625 .. 16 orders (16 bands):
+#: cage and ball-pass rates of both shafts and their harmonics.
+ENVELOPE_ORDER_BAND_EDGES = tuple(2.0 ** (k / 2.0) for k in range(-8, 9))
+
+_UNIT_SUFFIXES = ("rad_s2", "m_s2", "rad_s", "n_m", "m_s", "rad", "pa", "m", "n", "v", "g")
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """What :func:`extract_features` computes (immutable; defaults keep ~3400 columns).
+
+    Attributes
+    ----------
+    quantities : tuple of str or None
+        Channel quantities to use (``'ax_m_s2'`` ...) of every bearing present; None:
+        every channel of the run. Default :data:`DEFAULT_QUANTITIES`.
+    channels : tuple of str or None
+        Explicit channel names (overrides ``quantities``); each must be in the run.
+        Channels not named ``b1_..b4_`` get the lines of both shafts.
+    other_shaft_lines : bool
+        Also search each channel for the other shaft's bearing lines.
+    inner_orders, outer_orders : tuple of int or None
+        Waviness orders of the inner/outer-race hypotheses; None: ``Z-1, Z, Z+1``.
+    ball_orders : tuple of int
+        Ball waviness orders of the ball hypotheses.
+    waviness_harmonics : int
+        Harmonics of the waviness lines searched (1: the lines of the linear table;
+        the Hertz nonlinearity under combined load adds harmonics, PHYSICS.md 4.1).
+    mesh_sidebands : bool
+        Search ``Feng +- x`` for every rate line ``x``.
+    sideband_orders : int
+        ``k = 1..sideband_orders`` in the sideband indicators.
+    tolerance_bins : float
+        Line search half-width in bins (>= 0.5).
+    tolerance_pct : float
+        Extra half-width for slip, percent of the slipping part of a line (bearing
+        lines); 0 for simulated runs (no slip), ~1-2 for measured data.
+    floor_halfwidth_bins : int
+        Half-width of the neighbourhood of the noise-floor median, bins.
+    envelope_band_hz : (float, float) or None
+        Fixed envelope band for every channel, Hz; None: per channel, the band of
+        largest significant spectral kurtosis (fast kurtogram), or, when no band is
+        significantly impulsive, the band of width ``envelope_min_band_hz`` centred
+        on the mesh frequency (the carrier the defects modulate).
+    kurtogram_max_bands : int
+        Finest kurtogram level (number of bands over 0..fs/2).
+    kurtogram_threshold_sigma : float
+        Significance of a band's SK, in standard deviations ``2/sqrt(samples)`` of
+        the SK of Gaussian noise; ``-inf`` always takes the kurtogram's maximum.
+    envelope_min_band_hz : float or None
+        Narrowest kurtogram band, and width of the mesh band, Hz; None: 2.5 x the
+        channel's highest rate line (so that the envelope holds every rate line).
+    order_band_edges, envelope_order_band_edges : tuple of float
+        Edges of the order bands of the spectrum and the envelope spectrum, orders of
+        the input shaft speed.
+    """
+
+    quantities: tuple | None = DEFAULT_QUANTITIES
+    channels: tuple | None = None
+    other_shaft_lines: bool = False
+    inner_orders: tuple | None = None
+    outer_orders: tuple | None = None
+    ball_orders: tuple = (2, 4)
+    waviness_harmonics: int = 1
+    mesh_sidebands: bool = True
+    sideband_orders: int = 3
+    tolerance_bins: float = 2.0
+    tolerance_pct: float = 0.0
+    floor_halfwidth_bins: int = 50
+    envelope_band_hz: tuple | None = None
+    kurtogram_max_bands: int = 64
+    kurtogram_threshold_sigma: float = 5.0
+    envelope_min_band_hz: float | None = None
+    order_band_edges: tuple = ORDER_BAND_EDGES
+    envelope_order_band_edges: tuple = ENVELOPE_ORDER_BAND_EDGES
+
+    def __post_init__(self) -> None:
+        def bad(key, allowed):
+            raise InputError(f"FeatureConfig.{key}={getattr(self, key)!r}: {allowed}")
+
+        if not self.tolerance_bins >= 0.5:
+            bad("tolerance_bins", "must be >= 0.5")
+        if not self.tolerance_pct >= 0.0:
+            bad("tolerance_pct", "must be >= 0")
+        if int(self.floor_halfwidth_bins) != self.floor_halfwidth_bins or self.floor_halfwidth_bins < 8:
+            bad("floor_halfwidth_bins", "must be an integer >= 8")
+        if int(self.sideband_orders) != self.sideband_orders or self.sideband_orders < 1:
+            bad("sideband_orders", "must be an integer >= 1")
+        if int(self.waviness_harmonics) != self.waviness_harmonics or self.waviness_harmonics < 1:
+            bad("waviness_harmonics", "must be an integer >= 1")
+        if int(self.kurtogram_max_bands) != self.kurtogram_max_bands or self.kurtogram_max_bands < 1:
+            bad("kurtogram_max_bands", "must be an integer >= 1")
+        if self.envelope_band_hz is not None and not (
+                len(self.envelope_band_hz) == 2 and 0 <= self.envelope_band_hz[0] < self.envelope_band_hz[1]):
+            bad("envelope_band_hz", "must be (lo, hi) with 0 <= lo < hi, Hz")
+        for key in ("inner_orders", "outer_orders", "ball_orders"):
+            v = getattr(self, key)
+            if v is not None and any(int(o) != o or o < 1 for o in v):
+                bad(key, "must be integers >= 1")
+        for key in ("order_band_edges", "envelope_order_band_edges"):
+            e = np.asarray(getattr(self, key), dtype=float)
+            if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0) or e[0] < 0:
+                bad(key, "must be >= 2 increasing non-negative edges")
+        if self.quantities is not None and isinstance(self.quantities, str):
+            bad("quantities", "must be a tuple of str or None")
+        if self.channels is not None and isinstance(self.channels, str):
+            bad("channels", "must be a tuple of str or None")
+
+
+@dataclass(frozen=True)
+class ChannelPlan:
+    """What is computed for one channel: its column prefix, unit, bearing and lines."""
+
+    channel: str
+    prefix: str
+    unit: str
+    bearing: str | None
+    lines: ChannelLines
+    min_band_hz: float
+
+
+def _sanitize(name: str) -> str:
+    s = re.sub(r"[^a-z0-9_]", "_", name.lower())
+    return s if re.match(r"[a-z]", s) else "c_" + s
+
+
+def channel_unit(channel: str) -> str:
+    """Unit suffix of a channel name (``'m_s2'`` for ``'b1_ax_m_s2'``); ``'au'`` if none."""
+    name = channel.lower()
+    for u in _UNIT_SUFFIXES:
+        if name.endswith("_" + u):
+            return u
+    return "au"
+
+
+def _band_label(lo: float, hi: float) -> str:
+    def fmt(v):
+        s = np.format_float_positional(float(v), precision=3, unique=False, fractional=False,
+                                       trim="-")
+        return s.replace(".", "p")
+    return f"o{fmt(lo)}_{fmt(hi)}"
+
+
+def _canonical_key(name: str):
+    b = bearing_of_channel(name)
+    if b is None:
+        return (1, 0, 0, name)
+    q = name.split("_", 1)[1] if "_" in name else ""
+    qi = CHANNEL_QUANTITIES.index(q) if q in CHANNEL_QUANTITIES else len(CHANNEL_QUANTITIES)
+    return (0, BEARINGS.index(b), qi, name)
+
+
+def _select_channels(names, cfg: FeatureConfig) -> list:
+    names = list(names)
+    if cfg.channels is not None:
+        missing = [c for c in cfg.channels if c not in names]
+        if missing:
+            raise InputError(f"FeatureConfig.channels: {missing} not in the run "
+                             f"(it has {sorted(names)})")
+        return list(dict.fromkeys(cfg.channels))
+    if cfg.quantities is None:
+        chosen = names
+    else:
+        chosen = [n for n in names if bearing_of_channel(n) is not None and "_" in n
+                  and n.split("_", 1)[1] in cfg.quantities]
+    if not chosen:
+        raise InputError(f"no channel of the run {sorted(names)} matches FeatureConfig.quantities="
+                         f"{cfg.quantities}; use FeatureConfig(quantities=None) for all channels "
+                         "or FeatureConfig(channels=(...))")
+    return sorted(chosen, key=_canonical_key)
+
+
+def plan_features(channel_names, machine: dict, config: FeatureConfig | None = None) -> list:
+    """The per-channel plan of :func:`extract_features` (channels, units, lines), no data needed.
+
+    Raises
+    ------
+    InputError
+        No channel selected, a requested channel missing, or machine frequencies
+        missing.
+    """
+    cfg = config or FeatureConfig()
+    if not machine:
+        raise InputError("signals carry no machine frequencies (metadata['machine']); "
+                         "features need them (see faultgen.frequencies)")
+    plans, cache = [], {}
+    prefixes = set()
+    for ch in _select_channels(channel_names, cfg):
+        bearing = bearing_of_channel(ch)
+        if bearing not in cache:
+            cache[bearing] = channel_lines(
+                machine, bearing, other_shaft=cfg.other_shaft_lines,
+                inner_orders=cfg.inner_orders, outer_orders=cfg.outer_orders,
+                ball_orders=cfg.ball_orders, harmonics=cfg.waviness_harmonics,
+                mesh_sidebands=cfg.mesh_sidebands)
+        lines = cache[bearing]
+        prefix = _sanitize(ch)
+        if prefix in prefixes:
+            raise InputError(f"channel names collide after lower-casing/sanitising: {ch!r}")
+        prefixes.add(prefix)
+        min_band = cfg.envelope_min_band_hz
+        if min_band is None:
+            min_band = 2.5 * max_rate_hz(lines)
+        plans.append(ChannelPlan(ch, prefix, channel_unit(ch), bearing, lines, float(min_band)))
+    return plans
+
+
+def _channel_names_of(plan: ChannelPlan, cfg: FeatureConfig) -> list:
+    p, u = plan.prefix, plan.unit
+    names = [f"{p}__{s}_{u}" if unit else f"{p}__{s}" for s, unit in STATISTICS]
+    for ln in plan.lines.spectrum:
+        names += [f"{p}__spec__{ln.name}__amp_{u}", f"{p}__spec__{ln.name}__snr_db"]
+    if plan.lines.mesh_hz is not None:
+        names += [f"{p}__sb__{h}__db_re_feng" for h in plan.lines.hypotheses]
+    e = cfg.order_band_edges
+    names += [f"{p}__ordspec__{_band_label(lo, hi)}__rms_{u}" for lo, hi in zip(e[:-1], e[1:])]
+    names += [f"{p}__envband__lo_hz", f"{p}__envband__hi_hz", f"{p}__envband__sk"]
+    for ln in plan.lines.rate:
+        names += [f"{p}__env__{ln.name}__amp_{u}", f"{p}__env__{ln.name}__snr_db"]
+    e = cfg.envelope_order_band_edges
+    names += [f"{p}__ordenv__{_band_label(lo, hi)}__rms_{u}" for lo, hi in zip(e[:-1], e[1:])]
+    return names
+
+
+def feature_names(channel_names, machine: dict, config: FeatureConfig | None = None) -> list:
+    """Column names :func:`extract_features` returns for these channels and machine, in order."""
+    cfg = config or FeatureConfig()
+    out = []
+    for plan in plan_features(channel_names, machine, cfg):
+        out += _channel_names_of(plan, cfg)
+    return out
+
+
+def _halfwidths(lines, df: float, cfg: FeatureConfig) -> np.ndarray:
+    slip = np.array([abs(ln.slip_hz) for ln in lines], dtype=float)
+    return np.maximum(cfg.tolerance_bins * df, cfg.tolerance_pct / 100.0 * slip)
+
+
+def _line_values(spec: AmplitudeSpectrum, lines, cfg: FeatureConfig):
+    f = np.array([ln.frequency_hz for ln in lines], dtype=float)
+    m = measure_lines(spec, f, _halfwidths(lines, spec.bin_hz, cfg),
+                      floor_halfwidth_bins=cfg.floor_halfwidth_bins)
+    return m.amplitude, m.snr_db
+
+
+def _channel_features(x: np.ndarray, fs: float, plan: ChannelPlan, cfg: FeatureConfig,
+                      shaft_hz: float) -> list:
+    values = list(time_statistics(x).values())
+
+    spec = amplitude_spectrum(x, fs)
+    amp, snr = _line_values(spec, plan.lines.spectrum, cfg)
+    values += np.column_stack([amp, snr]).ravel().tolist()
+    if plan.lines.mesh_hz is not None:
+        sb = sideband_indicators(spec, plan.lines.mesh_hz, plan.lines.hypotheses,
+                                 k_max=cfg.sideband_orders, tolerance_bins=cfg.tolerance_bins,
+                                 tolerance_pct=cfg.tolerance_pct)
+        values += [sb[h] for h in plan.lines.hypotheses]
+    e = np.asarray(cfg.order_band_edges) * shaft_hz
+    values += band_rms(spec, e[:-1], e[1:]).tolist()
+
+    raw = _tapered_rfft(x)
+    feng = plan.lines.mesh_hz
+    fallback = None if feng is None else (feng - 0.5 * plan.min_band_hz, feng + 0.5 * plan.min_band_hz)
+    band, sk = choose_band(raw, fs, x.shape[0], band_hz=cfg.envelope_band_hz,
+                           fallback_band_hz=fallback, max_bands=cfg.kurtogram_max_bands,
+                           min_bandwidth_hz=plan.min_band_hz,
+                           threshold_sigma=cfg.kurtogram_threshold_sigma)
+    env = amplitude_spectrum(_envelope_from_rfft(raw, x.shape[0], fs, band), fs)
+    values += [float(band[0]), float(band[1]), float(sk)]
+    amp, snr = _line_values(env, plan.lines.rate, cfg)
+    values += np.column_stack([amp, snr]).ravel().tolist()
+    e = np.asarray(cfg.envelope_order_band_edges) * shaft_hz
+    values += band_rms(env, e[:-1], e[1:]).tolist()
+    return values
+
+
+def extract_features(signals, config: FeatureConfig | None = None) -> dict:
+    """Feature row of one run: time statistics, lines, sidebands, order bands, envelope.
+
+    Reads ``signals.channels``, ``signals.fs_hz`` and ``signals.machine`` only (never
+    the scenario, the fault lines or the recipe), so the label cannot leak into the
+    features.
+
+    Parameters
+    ----------
+    signals : faultgen.signals.Signals
+        The run (simulated or measured); channels in SI units as their names say.
+    config : FeatureConfig, optional
+        Channel subset, line set, tolerances, envelope band (defaults: see
+        :class:`FeatureConfig`).
+
+    Returns
+    -------
+    dict of str to float
+        Flat, ordered; names and NaN policy in the module docstring. The keys depend
+        only on the selected channel names, the machine's structure and ``config``
+        (:func:`feature_names`).
+
+    Raises
+    ------
+    InputError
+        Missing machine frequencies, no channel selected, a channel that is not 1-D,
+        shorter than 64 samples or not finite.
+    """
+    cfg = config or FeatureConfig()
+    machine = signals.machine
+    fs = float(signals.fs_hz)
+    plans = plan_features(list(signals.channels), machine, cfg)
+    shaft_hz = abs(float(machine["input_shaft_hz"]))
+    out: dict = {}
+    for plan in plans:
+        x = np.asarray(signals.channels[plan.channel], dtype=float)
+        if x.ndim != 1 or x.shape[0] < 64:
+            raise InputError(f"channel {plan.channel!r}: need a 1-D signal of at least 64 "
+                             f"samples, got shape {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise InputError(f"channel {plan.channel!r} holds non-finite values")
+        names = _channel_names_of(plan, cfg)
+        values = _channel_features(x, fs, plan, cfg, shaft_hz)
+        if len(names) != len(values):   # guards the one-to-one naming
+            raise AssertionError(f"{plan.channel}: {len(names)} names for {len(values)} values")
+        out.update(zip(names, (float(v) for v in values)))
+    return out

@@ -1,0 +1,80 @@
+"""Time-domain statistics of one channel: mean, RMS, peak, peak-to-peak, crest factor, skewness, kurtosis.
+
+All but the mean and peak-to-peak are taken about the mean (the vibration about the
+static equilibrium): ``d = x - mean(x)``, central moments ``m_k = mean(d**k)``.
+
+=============  ==========================  ==============  ========================
+statistic      definition                  sine ``a sin``  Gaussian noise
+=============  ==========================  ==============  ========================
+rms            ``sqrt(m_2)``               ``a / sqrt 2``  ``sigma``
+peak           ``max |d|``                 ``a``
+peak_to_peak   ``max x - min x``           ``2 a``
+crest_factor   ``peak / rms``              ``sqrt 2``
+skewness       ``m_3 / m_2**1.5``          0               0
+kurtosis       ``m_4 / m_2**2`` (Pearson)  1.5             3
+=============  ==========================  ==============  ========================
+
+Skewness and kurtosis are the biased (population) moment ratios, as
+``scipy.stats.skew`` / ``scipy.stats.kurtosis(fisher=False)`` with ``bias=True``.
+For a constant channel (``m_2 = 0``) crest factor, skewness and kurtosis are
+undefined and returned as NaN.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["time_statistics", "STATISTICS"]
+
+#: Names of the statistics, in output order; ``True`` when they carry the signal's unit.
+STATISTICS = (
+    ("mean", True),
+    ("rms", True),
+    ("peak", True),
+    ("peak_to_peak", True),
+    ("crest_factor", False),
+    ("skewness", False),
+    ("kurtosis", False),
+)
+
+
+def time_statistics(x) -> dict:
+    """Time statistics of a signal (see the module docstring for definitions).
+
+    Parameters
+    ----------
+    x : array_like (N,)
+        Signal, any unit.
+
+    Returns
+    -------
+    dict
+        ``mean, rms, peak, peak_to_peak`` in the unit of ``x``; ``crest_factor,
+        skewness, kurtosis`` dimensionless.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    if n == 0:
+        raise ValueError("cannot take statistics of an empty signal")
+    mean = float(x.mean())
+    d = x - mean
+    d2 = d * d
+    m2 = float(d2.sum()) / n
+    m3 = float(np.dot(d2, d)) / n
+    m4 = float(np.dot(d2, d2)) / n
+    peak = float(np.abs(d).max())
+    rms = math.sqrt(m2)
+    if m2 > 0.0:
+        crest, skew, kurt = peak / rms, m3 / m2 ** 1.5, m4 / (m2 * m2)
+    else:
+        crest = skew = kurt = math.nan
+    return {
+        "mean": mean,
+        "rms": rms,
+        "peak": peak,
+        "peak_to_peak": float(x.max() - x.min()),
+        "crest_factor": crest,
+        "skewness": skew,
+        "kurtosis": kurt,
+    }

@@ -1,0 +1,303 @@
+"""Newmark (average acceleration) + Newton–Raphson time integration in modal coordinates.
+
+The paper (Fig. 3) projects eq. 12 on a modal basis with constant modal
+damping, integrates with Newmark and solves the equilibrium of every step with
+Newton–Raphson. We do the same (PHYSICS.md §7), written relative to the static
+equilibrium q_s: q = q_s + Φ η, with
+
+    η̈ + C̃ η̇ + Ω² η = −U h(y, t),     y = Uᵀ η,
+
+where U = [Φ_bᵀ, g] (m × r) collects the rows of Φ at the 5 DOFs of each of the
+four bearings and the modal mesh vector g = Φᵀ V, and
+
+    h_b = −[F_b(q_s,b + y_b, t) − F_b(q_s,b, 0) + K_b0 y_b]      (Hertz bearings, paper eq. 10)
+    h_g = kv(t) (y_g + Vᵀ q_s)                                   (mesh, paper eqs. 13–15)
+
+Only the r = 5·4 + 1 = 21 coordinates y are nonlinear. With the Newmark
+relations the step equation is D η = b − U h(y) with D = a0 + a1 c + ω²
+diagonal and constant, so η = D⁻¹(b − U h) and Newton runs on y alone:
+
+    y − Uᵀ D⁻¹ b + P h(y) = 0,      P = Uᵀ D⁻¹ U (r × r, constant),
+
+with tangent I + P ∂h/∂y. Its iterates are exactly those of a dense Newton on
+η (Schur complement); the LU factors of the 21 × 21 tangent are kept from step
+to step while the iteration contracts (modified Newton) and refreshed when it
+does not.
+
+Newmark constants (Bathe, *Finite Element Procedures*, 1996, §9.2.4) for
+γ = 1/2, β = 1/4: a0 = 4/Δt², a1 = 2/Δt, a2 = 4/Δt, a3 = 1.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..model.bearing import ball_contact_forces
+from ..model.gear import mesh_stiffness_at
+from ..model.waviness import evaluate_waviness
+
+#: LLVM fast-math flags of the kernels: re-association and contraction let the
+#: small dot products vectorise; NaN/Inf semantics are kept (divergence checks rely on them)
+FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
+
+#: kernel status codes
+OK, NOT_CONVERGED, NOT_FINITE = 0, 1, 2
+
+#: per-bearing output columns of the kernel: x, y, z, ax, ay, az, radial force, axial force
+N_OUT = 8
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _lu_factor(a, piv):
+    """In-place LU with partial pivoting of a small dense matrix; returns False if singular."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                p = i
+        if big == 0.0:
+            return False
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inv
+            f = a[i, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+    return True
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _lu_solve(lu, piv, b):
+    """Solve in place with the factors of :func:`_lu_factor`."""
+    n = lu.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= lu[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= lu[i, j] * b[j]
+        b[i] = s / lu[i, i]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _ball_kinematics(t, cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp,
+                     wav_phase, cpsi, spsi, wav):
+    """Ball angles ψj(t) (cos, sin) and waviness of every bearing at time t (once per step)."""
+    nb = cage_rate.shape[0]
+    z = cos_base.shape[0]
+    for b in range(nb):
+        ang = cage_rate[b] * t
+        ca = math.cos(ang)
+        sa = math.sin(ang)
+        for j in range(z):
+            cpsi[b, j] = ca * cos_base[j] - sa * sin_base[j]
+            spsi[b, j] = sa * cos_base[j] + ca * sin_base[j]
+        k0 = wav_offsets[b]
+        k1 = wav_offsets[b + 1]
+        if k1 > k0:
+            evaluate_waviness(wav_channel[k0:k1], wav_rate[k0:k1], wav_amp[k0:k1],
+                              wav_phase[k0:k1], t, wav[b])
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, preload, kp,
+                     static_mesh, h, hmat, want_stiffness, forces, q5, fb, kb):
+    """h(y) at the current time and, if asked, its Jacobian blocks; bearing forces into ``forces``."""
+    nb = qs_b.shape[0]
+    for b in range(nb):
+        if hertz:
+            for i in range(5):
+                q5[i] = qs_b[b, i] + y[5 * b + i]
+            ball_contact_forces(q5, cpsi[b], spsi[b], wav[b], geom[0], geom[1], geom[2], geom[3],
+                                hand[b], preload, kp, fb, kb, want_stiffness)
+            for i in range(5):
+                s = fb[i] - fb0[b, i]
+                for j in range(5):
+                    s += kb0[b, i, j] * y[5 * b + j]
+                h[5 * b + i] = -s
+                forces[b, i] = fb[i]
+            if want_stiffness:
+                for i in range(5):
+                    for j in range(5):
+                        hmat[b, i, j] = kb[i, j] - kb0[b, i, j]
+        else:
+            for i in range(5):
+                s = fb0[b, i]
+                for j in range(5):
+                    s -= kb0[b, i, j] * y[5 * b + j]
+                forces[b, i] = s
+                h[5 * b + i] = 0.0
+                if want_stiffness:
+                    for j in range(5):
+                        hmat[b, i, j] = 0.0
+    r = 5 * nb
+    h[r] = kv * (y[r] + static_mesh)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def integrate(n_steps, step0, dt, damping, omega2, d_inv, dynamic, u, ut, p, ua, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
+              cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp, wav_phase,
+              geom, hand, preload, kp, mesh_hz, mesh_shape, k_mean, static_mesh, tol, max_iter,
+              reuse_tangent, refresh_ratio, eta, deta, ddeta, y, h_hist, lu, piv, factored, out, stats):
+    """Advance ``n_steps`` Newmark steps from step index ``step0``; state arrays are updated in place.
+
+    Modes with ``dynamic[i] == 0`` (static correction vectors) are massless:
+    ω_i² η_i = −U_iᵀ h, i.e. ``d_inv[i] = 1/ω_i²`` and no velocity or acceleration
+    (their acceleration contribution, above the output band, is left out).
+
+    Returns ``(status, step, residual)``; ``status`` is :data:`OK`,
+    :data:`NOT_CONVERGED` or :data:`NOT_FINITE`. ``out`` (n_steps, 4·N_OUT)
+    receives per bearing x, y, z (m), ax, ay, az (m/s²), the radial force
+    magnitude √(Fx² + Fy²) and the axial force Fz (N) of the balls on the inner
+    ring. ``stats`` accumulates [Newton iterations, factorisations, force
+    evaluations]. ``factored[0]`` says whether ``lu`` holds a valid tangent.
+    """
+    m = omega2.shape[0]
+    r = u.shape[1]
+    nb = qs_b.shape[0]
+    z = cos_base.shape[0]
+    a0 = 4.0 / (dt * dt)
+    a1 = 2.0 / dt
+    a2 = 4.0 / dt
+    bt = np.empty(m)
+    cvec = np.empty(r)
+    h = np.empty(r)
+    hmat = np.zeros((nb, 5, 5))
+    fvec = np.empty(r)
+    forces = np.zeros((nb, 5))
+    wav = np.zeros((nb, 5, z))
+    q5 = np.empty(5)
+    fb = np.empty(5)
+    kb = np.empty((5, 5))
+    cpsi = np.empty((nb, z))
+    spsi = np.empty((nb, z))
+    eta_new = np.empty(m)
+    ypred = np.empty(r)
+    for n in range(n_steps):
+        t = (step0 + n + 1) * dt
+        # right-hand side of the step equation D η = b − U h
+        for i in range(m):
+            if dynamic[i]:
+                b_i = a0 * eta[i] + a2 * deta[i] + ddeta[i] + damping[i] * (a1 * eta[i] + deta[i])
+                bt[i] = d_inv[i] * b_i
+            else:
+                bt[i] = 0.0
+        for k in range(r):
+            s = 0.0
+            for i in range(m):
+                s += ut[k, i] * bt[i]
+            cvec[k] = s
+        if hertz:
+            _ball_kinematics(t, cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate,
+                             wav_amp, wav_phase, cpsi, spsi, wav)
+        kv = k_mean * mesh_stiffness_at(t, mesh_hz, mesh_shape)
+        # predictor: linear extrapolation of the nonlinear coordinates
+        # predictor: the step equation solved with the nonlinear terms extrapolated
+        # linearly from the last two steps, y = c − P (2 h_n − h_{n−1})
+        for k in range(r):
+            ypred[k] = 3.0 * h_hist[0, k] - 3.0 * h_hist[1, k] + h_hist[2, k]
+        for k in range(r):
+            s = cvec[k]
+            for j in range(r):
+                s -= p[k, j] * ypred[j]
+            y[k] = s
+        converged = False
+        dy_prev = 0.0
+        res = 0.0
+        for it in range(max_iter):
+            stats[2] += 1
+            refresh = (factored[0] == 0) or (not reuse_tangent)
+            _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, preload, kp,
+                             static_mesh, h, hmat, refresh, forces, q5, fb, kb)
+            for k in range(r):
+                s = y[k] - cvec[k]
+                for j in range(r):
+                    s += p[k, j] * h[j]
+                fvec[k] = s
+            if refresh:
+                stats[1] += 1
+                # tangent I + P H with H = blockdiag(hmat[b], kv)
+                for i in range(r):
+                    for b in range(nb):
+                        for jj in range(5):
+                            s = 0.0
+                            for kk in range(5):
+                                s += p[i, 5 * b + kk] * hmat[b, kk, jj]
+                            lu[i, 5 * b + jj] = s
+                    lu[i, r - 1] = p[i, r - 1] * kv
+                    lu[i, i] += 1.0
+                if not _lu_factor(lu, piv):
+                    factored[0] = 0
+                    return NOT_CONVERGED, step0 + n, res
+                factored[0] = 1
+            stats[0] += 1
+            _lu_solve(lu, piv, fvec)
+            res = 0.0
+            for k in range(r):
+                y[k] -= fvec[k]
+                e = abs(fvec[k]) * y_scale[k]
+                if e > res:
+                    res = e
+            if not (res < 1e300):
+                factored[0] = 0
+                return NOT_FINITE, step0 + n, res
+            if res <= tol:
+                converged = True
+                break
+            if it > 0 and res > refresh_ratio * dy_prev:
+                factored[0] = 0  # poor contraction: refresh the tangent at the next iterate
+            dy_prev = res
+        if not converged:
+            factored[0] = 0
+            return NOT_CONVERGED, step0 + n, res
+        for k in range(r):
+            h_hist[2, k] = h_hist[1, k]
+            h_hist[1, k] = h_hist[0, k]
+            h_hist[0, k] = h[k]
+        # modal update with the converged nonlinear terms
+        for i in range(m):
+            s = bt[i]
+            di = d_inv[i]
+            for k in range(r):
+                s -= di * u[i, k] * h[k]
+            eta_new[i] = s
+        for i in range(m):
+            if dynamic[i]:
+                acc = a0 * (eta_new[i] - eta[i]) - a2 * deta[i] - ddeta[i]
+                deta[i] = deta[i] + 0.5 * dt * (ddeta[i] + acc)
+                ddeta[i] = acc
+            eta[i] = eta_new[i]
+        # outputs
+        for b in range(nb):
+            base = N_OUT * b
+            for c in range(3):
+                out[n, base + c] = qs_xyz[b, c] + y[5 * b + c]
+                s = 0.0
+                row = 3 * b + c
+                for i in range(m):
+                    s += ua[row, i] * ddeta[i]
+                out[n, base + 3 + c] = s
+            out[n, base + 6] = math.sqrt(forces[b, 0] ** 2 + forces[b, 1] ** 2)
+            out[n, base + 7] = forces[b, 2]
+    return OK, step0 + n_steps, 0.0
