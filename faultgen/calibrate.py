@@ -1,0 +1,176 @@
+"""Fit parameters the paper leaves unstated to target natural frequencies.
+
+The paper's Table 2 (0, 89, 99.5, 171, 180, 386, 563, 720, 1290 Hz) cannot
+be met exactly from the data it publishes (PHYSICS.md §8.3): shaft diameters,
+bearing and gear positions, the wheel body, preload and mesh stiffness are not
+given. :func:`calibrate` fits a chosen set of recipe keys to a run of target
+frequencies by bounded least squares on the log-frequency error
+(scipy.optimize.least_squares, trust-region reflective), each evaluation
+being a full assembly, static equilibrium and eigen-solution of the model.
+
+Default bounds are physical: shaft diameters at most the 50 mm bore that a
+bearing of 70 mm pitch diameter and 12.7 mm balls leaves (the paper's
+bearing), positions inside the shaft, preloads up to 60 µm, mesh stiffness
+within the usual 1e8–2e9 N/m.
+"""
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from .errors import InputError
+from .model import system as sysmod
+from .recipe import SCHEMA, Recipe
+
+__all__ = ["calibrate", "DEFAULT_BOUNDS"]
+
+#: (low, high) bounds per key; pair keys are indexed ``key[0]``, ``key[1]``.
+DEFAULT_BOUNDS = {
+    "shafts.input_diameter_m": (0.025, 0.050),
+    "shafts.output_diameter_m": (0.025, 0.050),
+    "gear.gear_body_fraction": (0.05, 1.0),
+    "gear.pinion_body_fraction": (0.2, 1.0),
+    "bearing.preload_m": (0.0, 60e-6),
+    "gear.mesh_stiffness_n_m": (1e8, 2e9),
+    "shafts.gear_position_m": ("0.1L", "0.9L"),
+    "shafts.input_bearing_positions_m[0]": (0.0, "0.45L"),
+    "shafts.input_bearing_positions_m[1]": ("0.55L", "L"),
+    "shafts.output_bearing_positions_m[0]": (0.0, "0.45L"),
+    "shafts.output_bearing_positions_m[1]": ("0.55L", "L"),
+}
+
+_INDEXED = re.compile(r"^(\w+\.\w+)\[([01])\]$")
+
+
+def _bound_value(v, length):
+    if isinstance(v, str):
+        factor = v[:-1] or "1"
+        return float(factor) * length
+    return float(v)
+
+
+def _parse_free(recipe: Recipe, free: list[str]):
+    params = []
+    length = recipe["shafts.length_m"]
+    for name in free:
+        m = _INDEXED.match(name)
+        key, index = (m.group(1), int(m.group(2))) if m else (name, None)
+        section, _, k = key.partition(".")
+        if section not in SCHEMA or k not in SCHEMA[section]:
+            raise InputError(f"--free {name}: unknown recipe key")
+        kind = SCHEMA[section][k].kind
+        if kind.endswith("pair") and index is None:
+            raise InputError(f"--free {name}: a pair; give {name}[0] or {name}[1]")
+        if kind not in ("float", "float_or_str", "float_pair"):
+            raise InputError(f"--free {name}: not a real-valued key (kind {kind})")
+        if name not in DEFAULT_BOUNDS:
+            raise InputError(f"--free {name}: no physical bounds known; allowed: {', '.join(DEFAULT_BOUNDS)}")
+        lo, hi = (_bound_value(v, length) for v in DEFAULT_BOUNDS[name])
+        current = recipe[key]
+        if current == "iso6336":
+            current = sysmod.assemble(recipe).mesh_stiffness_n_m
+        value = float(current[index] if index is not None else current)
+        params.append((name, key, index, lo, hi, min(max(value, lo), hi)))
+    return params
+
+
+def _apply(recipe: Recipe, params, x) -> Recipe:
+    overrides = {}
+    for (name, key, index, *_), v in zip(params, x):
+        if index is None:
+            overrides[key] = float(v)
+        else:
+            pair = list(overrides.get(key, recipe[key]))
+            pair[index] = float(v)
+            overrides[key] = pair
+    return recipe.with_overrides(overrides)
+
+
+def modal_frequencies_hz(recipe: Recipe, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """The lowest ``count`` natural frequencies (Hz) and mesh energy fractions, uncached."""
+    system = sysmod.assemble(recipe)
+    object.__setattr__(system, "static", sysmod.static_equilibrium(system))
+    modes = sysmod.natural_modes(system, count)
+    return modes.frequencies_hz, modes.mesh_energy_fraction
+
+
+def calibrate(recipe: Recipe, targets_hz, free: list[str], first_mode: int = 2,
+              max_evaluations: int = 400) -> dict:
+    """Fit ``free`` recipe keys so that modes ``first_mode, first_mode + 1, ...`` match ``targets_hz``.
+
+    Parameters
+    ----------
+    recipe : Recipe
+        Starting point (and everything that is not fitted).
+    targets_hz : sequence of float
+        Target natural frequencies, Hz, for consecutive modes.
+    free : list of str
+        Recipe keys to fit (pair keys as ``key[0]``/``key[1]``), see
+        :data:`DEFAULT_BOUNDS`.
+    first_mode : int
+        1-based index of the mode matched to the first target (2 skips the
+        0 Hz rigid-body mode of the gear train).
+    max_evaluations : int
+        Budget of model evaluations.
+
+    Returns
+    -------
+    dict
+        ``values`` (fitted key → value), ``frequencies_hz`` (fitted modes),
+        ``targets_hz``, ``relative_errors``, ``evaluations``, ``toml`` (lines to
+        put in the recipe) and a printable ``report``.
+    """
+    targets = np.asarray(targets_hz, float)
+    if targets.size == 0 or np.any(targets <= 0):
+        raise InputError("--target-hz: allowed positive frequencies in Hz")
+    if first_mode < 1:
+        raise InputError(f"--first-mode {first_mode}: allowed an integer >= 1")
+    if not free:
+        raise InputError("--free: give at least one recipe key to fit")
+    params = _parse_free(recipe, free)
+    lo = np.array([p[3] for p in params])
+    hi = np.array([p[4] for p in params])
+    x0 = np.array([p[5] for p in params])
+    count = first_mode - 1 + len(targets)
+    evaluations = [0]
+
+    def residuals(u):
+        evaluations[0] += 1
+        x = lo + u * (hi - lo)
+        try:
+            f, _ = modal_frequencies_hz(_apply(recipe, params, x), count)
+        except Exception:  # a failing static solve is a bad region, not an error of the fit
+            return np.full(len(targets), 10.0)
+        model = np.maximum(f[first_mode - 1:count], 1e-3)
+        return np.log(model / targets)
+
+    u0 = (x0 - lo) / np.where(hi > lo, hi - lo, 1.0)
+    sol = scipy.optimize.least_squares(residuals, u0, bounds=(0.0, 1.0), x_scale=1.0,
+                                       diff_step=1e-3, max_nfev=max_evaluations, method="trf")
+    x = lo + sol.x * (hi - lo)
+    fitted = _apply(recipe, params, x)
+    freqs, mesh_fraction = modal_frequencies_hz(fitted, max(count, 12))
+    model = freqs[first_mode - 1:count]
+    rel = model / targets - 1
+    values = {}
+    for (name, key, index, *_), v in zip(params, x):
+        values[name] = float(v)
+    toml = []
+    for key in dict.fromkeys(p[1] for p in params):
+        v = fitted[key]
+        toml.append(f"{key.split('.', 1)[1]} = {list(v) if isinstance(v, tuple) else v!r}"
+                    f"    # [{key.split('.', 1)[0]}]")
+    lines = [f"calibrated {', '.join(free)} to modes {first_mode}..{count} "
+             f"({evaluations[0]} model evaluations)", "", f"{'mode':>4}  {'target':>8}  {'model':>8}  error"]
+    for i, (t, m_, e) in enumerate(zip(targets, model, rel)):
+        lines.append(f"{first_mode + i:4d}  {t:8.1f}  {m_:8.1f}  {100 * e:+6.1f}%")
+    lines += ["", "fitted values (recipe lines):"] + ["  " + t for t in toml]
+    lines += ["", "first modes of the fitted model [Hz]: " + ", ".join(f"{f:.1f}" for f in freqs[:12])]
+    return {"values": values, "frequencies_hz": model.tolist(), "targets_hz": targets.tolist(),
+            "relative_errors": rel.tolist(), "evaluations": evaluations[0], "toml": toml,
+            "all_frequencies_hz": freqs.tolist(), "mesh_energy_fraction": mesh_fraction.tolist(),
+            "success": bool(sol.success), "report": "\n".join(lines)}

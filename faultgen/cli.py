@@ -1,0 +1,340 @@
+"""The ``faultgen`` command.
+
+Exit codes (DESIGN.md): 0 success; 2 bad input (one line on stderr, no
+traceback, nothing written); 1 anything else, with the error and where it
+happened. ``--json`` prints one JSON document on stdout and nothing else there.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import traceback
+from pathlib import Path
+
+from .errors import InputError
+
+#: The paper's Table 2, natural frequencies, Hz.
+PAPER_TABLE2_HZ = (0.0, 89.0, 99.5, 171.0, 180.0, 386.0, 563.0, 720.0, 1290.0)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as InputError (exit 2, one line)."""
+
+    def error(self, message):
+        raise InputError(f"{self.prog}: {message}")
+
+
+def _json_safe(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    if hasattr(obj, "item") and callable(obj.item):
+        return _json_safe(obj.item())
+    return obj
+
+
+def _print_json(doc) -> None:
+    sys.stdout.write(json.dumps(_json_safe(doc), indent=2) + "\n")
+
+
+def _load(args):
+    from .recipe import load_recipe
+
+    return load_recipe(args.recipe, getattr(args, "set", None) or None)
+
+
+def _add_recipe(p, with_set=True):
+    p.add_argument("recipe", help="recipe TOML file")
+    if with_set:
+        p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", default=[],
+                       help="override a recipe value (TOML syntax; repeatable)")
+
+
+# --------------------------------------------------------------------------- modes
+def cmd_modes(args) -> int:
+    from .model.system import build_system, natural_modes
+
+    if args.count < 1:
+        raise InputError(f"--count {args.count}: allowed an integer >= 1")
+    recipe = _load(args)
+    system = build_system(recipe)
+    modes = natural_modes(system)
+    count = min(args.count, len(modes.frequencies_hz))
+    rows = [{"index": i + 1, "frequency_hz": float(modes.frequencies_hz[i]),
+             "mesh_energy_fraction": float(modes.mesh_energy_fraction[i]),
+             "description": modes.descriptions[i]} for i in range(count)]
+    if args.json:
+        _print_json({"modes": rows, "paper_table2_hz": list(PAPER_TABLE2_HZ)})
+        return 0
+    print(f"Natural frequencies of {recipe.source} (bearings linearised at the static equilibrium)")
+    print(f"{'mode':>4}  {'f [Hz]':>9}  {'paper [Hz]':>10}  {'mesh energy':>11}  description")
+    for row in rows:
+        i = row["index"]
+        paper = f"{PAPER_TABLE2_HZ[i - 1]:10.1f}" if i <= len(PAPER_TABLE2_HZ) else " " * 10
+        print(f"{i:4d}  {row['frequency_hz']:9.1f}  {paper}  {100 * row['mesh_energy_fraction']:10.2f}%  "
+              f"{row['description']}")
+    return 0
+
+
+# --------------------------------------------------------------------------- frequencies
+def cmd_frequencies(args) -> int:
+    from .model.kinematics import fault_lines, machine_frequencies
+
+    recipe = _load(args)
+    doc = machine_frequencies(recipe)
+    doc["fault_lines"] = fault_lines(recipe)
+    if args.json:
+        _print_json(doc)
+        return 0
+    print(f"input shaft {doc['input_shaft_hz']:.4f} Hz, output shaft {doc['output_shaft_hz']:.4f} Hz, "
+          f"mesh Feng {doc['mesh_hz']:.2f} Hz (teeth {doc['teeth'][0]}/{doc['teeth'][1]})")
+    print(f"{'bearing':>7}  {'shaft':>8}  {'cage fc':>8}  {'ball fb':>8}  {'Z fc':>8}  {'Z(fi-fc)':>8}  [Hz]")
+    for name, b in doc["bearings"].items():
+        print(f"{name:>7}  {b['shaft_hz']:8.4f}  {b['cage_hz']:8.4f}  {b['ball_spin_hz']:8.4f}  "
+              f"{b['ball_pass_outer_hz']:8.4f}  {b['ball_pass_inner_hz']:8.4f}")
+    fl = doc["fault_lines"]
+    if fl["type"] != "none":
+        print(f"fault {fl['type']} l={fl['order']} on {fl['bearing']}: radial fd {fl['defect_hz']['radial']}, "
+              f"axial fd {fl['defect_hz']['axial']}, Feng +- fd {fl['mesh_sidebands_hz']}")
+    return 0
+
+
+# --------------------------------------------------------------------------- simulate
+def cmd_simulate(args) -> int:
+    from .simulation import simulate
+
+    recipe = _load(args)
+    out = Path(args.out)
+    if out.suffix != ".parquet":
+        raise InputError(f"--out {args.out}: allowed a path ending in .parquet")
+    if out.exists() and out.is_dir():
+        raise InputError(f"--out {args.out}: is a directory; allowed a .parquet file path")
+    progress = None
+    if not args.quiet and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=100, unit="%", desc="simulate", leave=False)
+
+        def progress(frac):
+            bar.n = int(100 * frac)
+            bar.refresh()
+    signals = simulate(recipe, progress=progress)
+    signals.to_parquet(out)
+    info = signals.metadata["solver"]
+    print(f"wrote {out} ({signals.n_samples} samples x {len(signals.channels)} channels at "
+          f"{signals.fs_hz:g} Hz; real-time factor {info['real_time_factor']:.1f}, "
+          f"{info['newton_iterations_per_step']:.2f} Newton iterations per step)")
+    if args.plot:
+        from .plots import run_figures
+
+        for path in run_figures(signals, args.plot):
+            print(f"wrote {path}")
+    return 0
+
+
+# --------------------------------------------------------------------------- features
+def cmd_features(args) -> int:
+    from .features import extract_features, features_report
+    from .signals import Signals
+
+    path = Path(args.run)
+    if not path.is_file():
+        raise InputError(f"features: {args.run}: no such file")
+    try:
+        signals = Signals.from_parquet(path)
+    except Exception as exc:  # pyarrow raises several types for a non-Parquet file
+        raise InputError(f"features: {args.run}: not a faultgen run Parquet file ({exc.__class__.__name__})")
+    feats = extract_features(signals)
+    if args.json:
+        _print_json(feats)
+    else:
+        print(features_report(feats))
+    return 0
+
+
+# --------------------------------------------------------------------------- calibrate
+def cmd_calibrate(args) -> int:
+    from .calibrate import calibrate
+
+    recipe = _load(args)
+    try:
+        targets = [float(x) for x in args.target_hz.split(",") if x.strip()]
+    except ValueError:
+        raise InputError(f"--target-hz {args.target_hz}: allowed comma-separated numbers in Hz")
+    free = [k.strip() for k in args.free.split(",") if k.strip()]
+    result = calibrate(recipe, targets, free, first_mode=args.first_mode, max_evaluations=args.max_evaluations)
+    if args.json:
+        _print_json(result)
+    else:
+        print(result["report"])
+    return 0
+
+
+# --------------------------------------------------------------------------- dataset, ml, reproduce
+def cmd_generate(args) -> int:
+    from .dataset import generate
+
+    recipe = _load(args)
+    summary = generate(recipe, args.out, jobs=args.jobs, backend=args.backend, scheduler=args.scheduler,
+                       resume=args.resume, quiet=args.quiet)
+    print(summary["report"] if isinstance(summary, dict) and "report" in summary else summary)
+    return 0
+
+
+def cmd_inspect(args) -> int:
+    from .dataset import inspect_dataset
+
+    info = inspect_dataset(args.dir)
+    if args.json:
+        _print_json({k: v for k, v in info.items() if k != "report"})
+    else:
+        print(info["report"])
+    return 0
+
+
+def cmd_train(args) -> int:
+    from .ml import train
+
+    result = train(args.dir, target=args.target, split=args.split, out=args.out, model=args.model)
+    if args.json:
+        _print_json({k: v for k, v in result.items() if k != "report"})
+    else:
+        print(result["report"])
+    return 0
+
+
+def cmd_predict(args) -> int:
+    from .ml import predict
+
+    result = predict(args.model_dir, args.input, fs_hz=args.fs_hz, speed_hz=args.speed_hz,
+                     channels=args.channel)
+    if args.json:
+        _print_json({k: v for k, v in result.items() if k != "report"})
+    else:
+        print(result["report"])
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    if args.what != "paper":
+        raise InputError(f"reproduce {args.what}: allowed 'paper'")
+    result = reproduce(args.out, quick=args.quick, jobs=args.jobs, quiet=args.quiet)
+    print(result["report"])
+    return 0
+
+
+# --------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = _Parser(prog="faultgen", description="Labelled vibration datasets from a finite-element "
+                                                  "gear–bearing model with bearing waviness faults.")
+    parser.add_argument("--version", action="version", version=f"faultgen {__version__}")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("modes", help="natural frequencies, with the paper's Table 2 beside them")
+    _add_recipe(p)
+    p.add_argument("--count", type=int, default=12, help="number of modes (default 12)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("frequencies", help="characteristic frequencies of shafts, mesh and bearings")
+    _add_recipe(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_frequencies)
+
+    p = sub.add_parser("simulate", help="simulate one run and write its signals")
+    _add_recipe(p)
+    p.add_argument("--out", required=True, help="output RUN.parquet")
+    p.add_argument("--plot", metavar="DIR", help="also write figures into DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("features", help="features of one run (spectral lines, envelope, sidebands, statistics)")
+    p.add_argument("run", help="RUN.parquet written by faultgen simulate")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_features)
+
+    p = sub.add_parser("calibrate", help="fit unstated parameters to target natural frequencies")
+    _add_recipe(p)
+    p.add_argument("--target-hz", required=True, help="comma-separated target frequencies, Hz")
+    p.add_argument("--free", required=True, help="comma-separated recipe keys to fit")
+    p.add_argument("--first-mode", type=int, default=2, help="mode index of the first target (default 2)")
+    p.add_argument("--max-evaluations", type=int, default=400)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("generate", help="generate a labelled dataset")
+    _add_recipe(p)
+    p.add_argument("--out", required=True, help="output dataset directory")
+    p.add_argument("--jobs", type=int, default=None, help="parallel workers (default: all cores)")
+    p.add_argument("--backend", choices=["loky", "dask"], default="loky")
+    p.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
+    p.add_argument("--resume", action="store_true", help="finish an interrupted run")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_generate)
+
+    p = sub.add_parser("inspect", help="summary of a dataset")
+    p.add_argument("dir")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_inspect)
+
+    p = sub.add_parser("train", help="train and evaluate a baseline fault classifier")
+    p.add_argument("dir", help="dataset directory")
+    p.add_argument("--target", default="fault_type", choices=["fault_type", "fault_order", "fault_bearing"])
+    p.add_argument("--split", default="speed", choices=["speed", "group", "random"])
+    p.add_argument("--model", default="hgb", choices=["hgb", "rf", "logreg"])
+    p.add_argument("--out", default=None, help="model directory (default DIR/models/<target>-<model>)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("predict", help="predict faults with a trained model")
+    p.add_argument("model_dir")
+    p.add_argument("input", help="a run Parquet, a dataset directory, or a CSV/NumPy/Parquet file of samples")
+    p.add_argument("--fs-hz", type=float, default=None, help="sampling rate of external samples, Hz")
+    p.add_argument("--speed-hz", type=float, default=None, help="input shaft speed of external samples, Hz")
+    p.add_argument("--channel", action="append", default=[], metavar="COLUMN=CHANNEL",
+                   help="map an input column to a faultgen channel, e.g. acc1=b1_ax_m_s2")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_predict)
+
+    p = sub.add_parser("reproduce", help="reproduce the seed paper's results in a report")
+    p.add_argument("what", help="'paper'")
+    p.add_argument("--out", default="reports/paper")
+    p.add_argument("--quick", action="store_true", help="short runs (for tests)")
+    p.add_argument("--jobs", type=int, default=None)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_reproduce)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        sys.stderr.write(f"error: {str(exc).splitlines()[0]}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted\n")
+        return 130
+    except SystemExit as exc:  # argparse --help / --version
+        return int(exc.code or 0)
+    except Exception as exc:  # noqa: BLE001 - the contract: exit 1 with the error and where
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f"{Path(tb[-1].filename).name}:{tb[-1].lineno} in {tb[-1].name}" if tb else "?"
+        sys.stderr.write(f"error: {exc.__class__.__name__}: {exc} (at {where})\n")
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
