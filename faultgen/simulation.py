@@ -119,16 +119,24 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
         rng = np.random.default_rng(recipe["simulation.seed"])
     sim = recipe.section("simulation")
     basis = sysmod.simulation_basis(system, sim["mode_cutoff_hz"], sim["static_correction"])
-    phi = basis.shapes
-    omega = basis.omega_rad_s
+    dynamic = ~basis.is_correction
+    phi = basis.shapes[:, dynamic]
+    omega = basis.omega_rad_s[dynamic]
     dt = 1.0 / (sim["fs_hz"] * sim["steps_per_sample"])
     damping = 2.0 * sim["damping_ratio"] * omega
     omega2 = omega ** 2
-    dynamic = ~basis.is_correction
-    d_inv = 1.0 / (np.where(dynamic, 4.0 / dt ** 2 + (2.0 / dt) * damping, 0.0) + omega2)
+    d_inv = 1.0 / (4.0 / dt ** 2 + (2.0 / dt) * damping + omega2)
     bdofs = np.array([d for s in system.bearings for d in s.dofs])
-    u = np.ascontiguousarray(np.hstack([phi[bdofs, :].T, (system.mesh_vector @ phi)[:, None]]))
-    p = np.ascontiguousarray(u.T @ (d_inv[:, None] * u))
+
+    def coupling(shapes):
+        return np.hstack([shapes[bdofs, :].T, (system.mesh_vector @ shapes)[:, None]])
+
+    u = np.ascontiguousarray(coupling(phi))
+    p = u.T @ (d_inv[:, None] * u)
+    if (~dynamic).any():  # massless static correction vectors: U_s diag(1/ω²) U_sᵀ
+        u_s = coupling(basis.shapes[:, ~dynamic])
+        p += u_s.T @ (u_s / basis.omega_rad_s[~dynamic][:, None] ** 2)
+    p = np.ascontiguousarray(p)
     xyz = np.array([s.dofs[c] for s in system.bearings for c in range(3)])
     ua = np.ascontiguousarray(phi[xyz, :])
     static = system.static
@@ -145,7 +153,7 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
     offsets = np.cumsum([0] + [t.n_terms for t in terms]).astype(np.int64)
     allt = combine_terms(*terms)
     return dict(
-        dt=dt, damping=damping, omega2=omega2, d_inv=d_inv, dynamic=dynamic.astype(np.int64), u=u, ut=np.ascontiguousarray(u.T), p=p, ua=ua,
+        dt=dt, damping=damping, omega2=omega2, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T), p=p, ua=ua,
         y_scale=np.concatenate([np.tile([1.0, 1.0, 1.0, ri, ri], 4), [1.0]]),
         hertz=sim["bearing_model"] == "hertz", qs_b=qs_b,
         qs_xyz=np.ascontiguousarray(qs_b[:, :3]), fb0=np.ascontiguousarray(static.bearing_force),
@@ -158,14 +166,16 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
         mesh_hz=float(recipe["gear.teeth"][0] * f_in), mesh_shape=system.mesh_shape,
         k_mean=float(system.mesh_stiffness_n_m), static_mesh=float(static.mesh_deflection_m),
         tol=float(sim["newton_tolerance_m"]), max_iter=int(sim["max_newton_iterations"]),
-        n_modes=len(omega), n_corrections=int(basis.is_correction.sum()),
+        n_modes=len(omega), n_corrections=int((~dynamic).sum()),
     )
 
 
 class _State:
     """Integrator state between kernel calls."""
 
-    def __init__(self, m: int, r: int):
+    def __init__(self, m: int, r: int, ntaps: int = 1, ncol: int = 4 * newmark.N_OUT):
+        self.ring = np.zeros((ntaps, ncol))
+        self.ring_pos = np.zeros(1, np.int64)
         self.eta = np.zeros(m)
         self.deta = np.zeros(m)
         self.ddeta = np.zeros(m)
@@ -173,6 +183,7 @@ class _State:
         self.h_hist = np.zeros((3, r))
         self.lu = np.zeros((r, r))
         self.piv = np.zeros(r, np.int64)
+        self.jinv = np.zeros((r, r))
         self.factored = np.zeros(1, np.int64)
         self.stats = np.zeros(3, np.int64)
 
@@ -181,13 +192,13 @@ def _kernel_call(args: dict, state: _State, n_steps: int, step0: int, out: np.nd
                  refresh_ratio=REFRESH_RATIO):
     a = args
     return newmark.integrate(
-        n_steps, step0, a["dt"], a["damping"], a["omega2"], a["d_inv"], a["dynamic"], a["u"], a["ut"], a["p"], a["ua"], a["y_scale"],
-        a["hertz"],
-        a["qs_b"], a["qs_xyz"], a["fb0"], a["kb0"], a["cage_rate"], a["cos_base"], a["sin_base"],
-        a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"], a["geom"],
-        a["hand"], a["preload"], a["kp"], a["mesh_hz"], a["mesh_shape"], a["k_mean"], a["static_mesh"],
-        a["tol"], a["max_iter"], reuse_tangent, refresh_ratio, state.eta, state.deta, state.ddeta, state.y,
-        state.h_hist, state.lu, state.piv, state.factored, out, state.stats)
+        n_steps, step0, a["dt"], a["damping"], a["omega2"], a["d_inv"], a["u"], a["ut"], a["p"], a["ua"],
+        a["y_scale"], a["hertz"], a["qs_b"], a["qs_xyz"], a["fb0"], a["kb0"], a["cage_rate"], a["cos_base"],
+        a["sin_base"], a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"],
+        a["geom"], a["hand"], a["preload"], a["kp"], a["mesh_hz"], a["mesh_shape"], a["k_mean"],
+        a["static_mesh"], a["tol"], a["max_iter"], reuse_tangent, refresh_ratio, state.eta, state.deta,
+        state.ddeta, state.y, state.h_hist, state.lu, state.piv, state.jinv, state.factored,
+        a["taps"], state.ring, state.ring_pos, a["first_out_step"], a["steps_per_sample"], out, state.stats)
 
 
 def _initial_acceleration(args: dict, state: _State) -> None:
@@ -196,7 +207,7 @@ def _initial_acceleration(args: dict, state: _State) -> None:
     r = a["u"].shape[1]
     h = np.zeros(r)
     h[-1] = a["k_mean"] * mesh_stiffness_at(0.0, a["mesh_hz"], a["mesh_shape"]) * a["static_mesh"]
-    state.ddeta[:] = np.where(a["dynamic"] == 1, -(a["u"] @ h), 0.0)
+    state.ddeta[:] = -(a["u"] @ h)
     state.h_hist[:] = h
 
 
@@ -214,49 +225,40 @@ def anti_alias_filter(steps_per_sample: int) -> np.ndarray:
     return scipy.signal.firwin(2 * half + 1, 1.0 / k, window=("kaiser", beta))
 
 
+def _initial_record(args: dict) -> np.ndarray:
+    """The recorded channels at t = 0 (static equilibrium): the filter's initial history."""
+    rec = np.zeros((4, newmark.N_OUT))
+    rec[:, :3] = args["qs_xyz"]
+    rec[:, 6] = np.hypot(args["fb0"][:, 0], args["fb0"][:, 1])
+    rec[:, 7] = args["fb0"][:, 2]
+    return rec.ravel()
+
+
 def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tuple[np.ndarray, dict]:
+    """Integrate settle + duration and return the decimated record (n_out, 32) and solver statistics."""
     sim = recipe.section("simulation")
     k = sim["steps_per_sample"]
     dt = args["dt"]
-    fs = sim["fs_hz"]
-    n_out = int(round(sim["duration_s"] * fs))
+    n_out = int(round(sim["duration_s"] * sim["fs_hz"]))
     settle_steps = int(round(sim["settle_s"] / dt))
     taps = anti_alias_filter(k) if k > 1 else np.ones(1)
-    delay = (len(taps) - 1) // 2
-    total = settle_steps + (n_out - 1) * k + delay + 1
+    delay = (len(taps) - 1) // 2  # group delay of the linear-phase filter, internal steps
+    args = dict(args, taps=taps, first_out_step=settle_steps + delay, steps_per_sample=k)
+    total = settle_steps + delay + (n_out - 1) * k
     m, r = args["u"].shape
-    state = _State(m, r)
+    state = _State(m, r, len(taps))
+    state.ring[:] = _initial_record(args)
     _initial_acceleration(args, state)
-    ncol = newmark.N_OUT * 4
-    result = np.empty((n_out, ncol))
-    history = None
-    filled = 0
+    result = np.full((n_out, 4 * newmark.N_OUT), np.nan)
     step = 0
     t0 = time.perf_counter()
     while step < total:
         n = min(CHUNK_STEPS, total - step)
-        out = np.empty((n, ncol))
-        status, at, res = _kernel_call(args, state, n, step, out)
+        status, at, res = _kernel_call(args, state, n, step, result)
         if status != newmark.OK:
-            t_fail = (at + 1) * dt
             what = "Newton did not converge" if status == newmark.NOT_CONVERGED else "the solution is not finite"
-            raise SimulationError(f"{what} at step {at + 1} (t = {t_fail:.6f} s); largest residual "
+            raise SimulationError(f"{what} at step {at + 1} (t = {(at + 1) * dt:.6f} s); largest correction "
                                   f"{res:.3e} m (tolerance {args['tol']:.1e} m)")
-        # out[i] is the state at step index (step + i + 1)
-        if k > 1:
-            if history is None:
-                history = np.repeat(out[:1], len(taps) - 1, axis=0)
-            buf = np.vstack([history, out])
-            filt = scipy.signal.oaconvolve(buf, taps[:, None], mode="valid", axes=0)  # index i ↔ step+i+1
-            history = buf[-(len(taps) - 1):]
-        else:
-            filt = out
-        idx = step + 1 + np.arange(n)  # internal step index of each filtered value
-        src = idx - delay - settle_steps  # undo the group delay; 0 = first kept sample
-        keep = (src >= 0) & (src % k == 0) & (src // k < n_out)
-        sel = src[keep] // k
-        result[sel] = filt[keep]
-        filled += keep.sum()
         step += n
         if progress is not None:
             progress(step / total)
@@ -264,17 +266,15 @@ def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tu
     if not np.all(np.isfinite(result)):
         raise SimulationError("the decimated signals contain non-finite values")
     stats = state.stats
-    steps = total
     info = {
-        "internal_steps": int(steps), "time_step_s": dt, "wall_time_s": wall,
-        "real_time_factor": steps * dt / wall if wall > 0 else math.inf,
-        "newton_iterations_per_step": float(stats[0]) / steps,
-        "factorisations_per_step": float(stats[1]) / steps,
-        "force_evaluations_per_step": float(stats[2]) / steps,
+        "internal_steps": int(total), "time_step_s": dt, "wall_time_s": wall,
+        "real_time_factor": total * dt / wall if wall > 0 else math.inf,
+        "newton_iterations_per_step": float(stats[0]) / total,
+        "factorisations_per_step": float(stats[1]) / total,
+        "force_evaluations_per_step": float(stats[2]) / total,
         "modes": args["n_modes"], "static_correction_modes": args["n_corrections"],
         "band_limit_hz": band_limit_hz(recipe),
     }
-    assert filled == n_out
     return result, info
 
 

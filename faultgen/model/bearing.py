@@ -332,7 +332,7 @@ def hertz_constant(geometry: BearingGeometry, young_modulus_pa: float = 2.075e11
 
 
 # --------------------------------------------------------------------------- contact kernel
-@njit(cache=True)
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
 def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius_m,
                         inner_offset_m, hand, preload_m, kp, force, stiffness,
                         compute_stiffness):
@@ -394,12 +394,13 @@ def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius
     r0 = d0_m * ca0
     z0 = hand * (d0_m * sa0 + preload_m)
     a0 = hand * inner_offset_m
-    for i in range(5):
-        force[i] = 0.0
-    if compute_stiffness:
-        for i in range(5):
-            for k in range(5):
-                stiffness[i, k] = 0.0
+    # Force: a branch-free loop over the balls (an unloaded ball has load 0), so
+    # that it vectorises; it runs at every Newton iteration of the integrator.
+    f0 = 0.0
+    f1 = 0.0
+    f2 = 0.0
+    f3 = 0.0
+    f4 = 0.0
     n_loaded = 0
     for j in range(cos_psi.shape[0]):
         c = cos_psi[j]
@@ -411,36 +412,52 @@ def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius
         dr = r0 + x * c + y * sn - arm_a * s_tilt + p_in - wav[1, j]
         dz = z0 + z + arm_r * s_tilt + wav[2, j] - wav[3, j]
         d = math.sqrt(dr * dr + dz * dz)
-        delta = d - d0_m - wav[4, j]
-        if delta <= 0.0 or d <= 0.0:
-            continue
-        n_loaded += 1
-        ca = dr / d
-        sa = dz / d
-        root = math.sqrt(delta)
-        load = kp * delta * root
-        # n = ca g_r + sa g_z, g_r = (c, sn, 0, -a sn, a c), g_z = (0, 0, 1, R sn, -R c)
-        n0 = ca * c
-        n1 = ca * sn
-        n2 = sa
-        n3 = (arm_r * sa - arm_a * ca) * sn
-        n4 = (arm_a * ca - arm_r * sa) * c
-        force[0] -= load * n0
-        force[1] -= load * n1
-        force[2] -= load * n2
-        force[3] -= load * n3
-        force[4] -= load * n4
-        if compute_stiffness:
-            # t = -sa g_r + ca g_z
-            lever = arm_a * sa + arm_r * ca
-            nv = (n0, n1, n2, n3, n4)
-            tv = (-sa * c, -sa * sn, ca, lever * sn, -lever * c)
+        delta = max(d - d0_m - wav[4, j], 0.0)
+        n_loaded += delta > 0.0
+        # Q/d = Kp delta^1.5 / d; n = (dr g_r + dz g_z)/d with
+        # g_r = (c, sn, 0, -a sn, a c), g_z = (0, 0, 1, R sn, -R c)
+        w = kp * delta * math.sqrt(delta) / max(d, 1e-300)
+        f0 -= w * dr * c
+        f1 -= w * dr * sn
+        f2 -= w * dz
+        lever = arm_r * dz - arm_a * dr
+        f3 -= w * lever * sn
+        f4 += w * lever * c
+    force[0] = f0
+    force[1] = f1
+    force[2] = f2
+    force[3] = f3
+    force[4] = f4
+    if compute_stiffness:
+        for i in range(5):
+            for k in range(5):
+                stiffness[i, k] = 0.0
+        for j in range(cos_psi.shape[0]):
+            c = cos_psi[j]
+            sn = sin_psi[j]
+            p_in = wav[0, j]
+            arm_r = inner_radius_m + p_in
+            arm_a = a0 + wav[2, j]
+            s_tilt = tx * sn - ty * c
+            dr = r0 + x * c + y * sn - arm_a * s_tilt + p_in - wav[1, j]
+            dz = z0 + z + arm_r * s_tilt + wav[2, j] - wav[3, j]
+            d = math.sqrt(dr * dr + dz * dz)
+            delta = d - d0_m - wav[4, j]
+            if delta <= 0.0 or d <= 0.0:
+                continue
+            ca = dr / d
+            sa = dz / d
+            root = math.sqrt(delta)
+            load = kp * delta * root
+            # n = ca g_r + sa g_z ; t = -sa g_r + ca g_z
+            nv = (ca * c, ca * sn, sa, (arm_r * sa - arm_a * ca) * sn, (arm_a * ca - arm_r * sa) * c)
+            lever_t = arm_a * sa + arm_r * ca
+            tv = (-sa * c, -sa * sn, ca, lever_t * sn, -lever_t * c)
             kn = 1.5 * kp * root
             kt = load / d
             for i in range(5):
                 for k in range(i, 5):
                     stiffness[i, k] += kn * nv[i] * nv[k] + kt * tv[i] * tv[k]
-    if compute_stiffness:
         for i in range(5):
             for k in range(i + 1, 5):
                 stiffness[k, i] = stiffness[i, k]

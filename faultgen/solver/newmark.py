@@ -156,22 +156,29 @@ def _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, 
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def integrate(n_steps, step0, dt, damping, omega2, d_inv, dynamic, u, ut, p, ua, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
+def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
               cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp, wav_phase,
               geom, hand, preload, kp, mesh_hz, mesh_shape, k_mean, static_mesh, tol, max_iter,
-              reuse_tangent, refresh_ratio, eta, deta, ddeta, y, h_hist, lu, piv, factored, out, stats):
+              reuse_tangent, refresh_ratio, eta, deta, ddeta, y, h_hist, lu, piv, jinv, factored,
+              taps, ring, ring_pos, first_out_step, steps_per_sample, out, stats):
     """Advance ``n_steps`` Newmark steps from step index ``step0``; state arrays are updated in place.
 
-    Modes with ``dynamic[i] == 0`` (static correction vectors) are massless:
-    ω_i² η_i = −U_iᵀ h, i.e. ``d_inv[i] = 1/ω_i²`` and no velocity or acceleration
-    (their acceleration contribution, above the output band, is left out).
+    ``omega2``, ``damping``, ``d_inv``, ``u``, ``ut`` and ``ua`` hold the m
+    dynamic modes only. Static correction vectors are massless (ω² η = −Uᵀ h):
+    they have no state and enter through ``p`` = Σ over all vectors of
+    U D⁻¹ Uᵀ alone (their acceleration, above the output band, is left out).
 
     Returns ``(status, step, residual)``; ``status`` is :data:`OK`,
-    :data:`NOT_CONVERGED` or :data:`NOT_FINITE`. ``out`` (n_steps, 4·N_OUT)
-    receives per bearing x, y, z (m), ax, ay, az (m/s²), the radial force
-    magnitude √(Fx² + Fy²) and the axial force Fz (N) of the balls on the inner
-    ring. ``stats`` accumulates [Newton iterations, factorisations, force
-    evaluations]. ``factored[0]`` says whether ``lu`` holds a valid tangent.
+    :data:`NOT_CONVERGED` or :data:`NOT_FINITE`. Every step records, per
+    bearing, x, y, z (m), ax, ay, az (m/s²), the radial force magnitude
+    √(Fx² + Fy²) and the axial force Fz (N) of the balls on the inner ring into
+    the ring buffer ``ring`` (len(taps), 4·N_OUT; position ``ring_pos[0]``);
+    the FIR anti-alias filter ``taps`` is applied at every
+    ``steps_per_sample``-th step from ``first_out_step`` on, and the filtered
+    sample is written to ``out[i]``, ``i = (step − first_out_step) //
+    steps_per_sample`` (decimation without storing the internal-rate record).
+    ``stats`` accumulates [Newton iterations, factorisations, force
+    evaluations]. ``factored[0]`` says whether ``jinv`` holds a valid tangent.
     """
     m = omega2.shape[0]
     r = u.shape[1]
@@ -194,15 +201,17 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, dynamic, u, ut, p, ua,
     spsi = np.empty((nb, z))
     eta_new = np.empty(m)
     ypred = np.empty(r)
+    col = np.empty(r)
+    ntaps = taps.shape[0]
+    ncol = ring.shape[1]
+    n_out = out.shape[0]
+    rec = np.empty(ncol)
     for n in range(n_steps):
         t = (step0 + n + 1) * dt
         # right-hand side of the step equation D η = b − U h
         for i in range(m):
-            if dynamic[i]:
-                b_i = a0 * eta[i] + a2 * deta[i] + ddeta[i] + damping[i] * (a1 * eta[i] + deta[i])
-                bt[i] = d_inv[i] * b_i
-            else:
-                bt[i] = 0.0
+            b_i = a0 * eta[i] + a2 * deta[i] + ddeta[i] + damping[i] * (a1 * eta[i] + deta[i])
+            bt[i] = d_inv[i] * b_i
         for k in range(r):
             s = 0.0
             for i in range(m):
@@ -213,10 +222,17 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, dynamic, u, ut, p, ua,
                              wav_amp, wav_phase, cpsi, spsi, wav)
         kv = k_mean * mesh_stiffness_at(t, mesh_hz, mesh_shape)
         # predictor: linear extrapolation of the nonlinear coordinates
-        # predictor: the step equation solved with the nonlinear terms extrapolated
-        # linearly from the last two steps, y = c − P (2 h_n − h_{n−1})
-        for k in range(r):
+        # predictor: the step equation y = c − P h(y) solved with the bearing terms
+        # extrapolated from the last three steps and the mesh term, which is linear
+        # in y_g with the known kv(t), solved exactly
+        rg = r - 1
+        for k in range(rg):
             ypred[k] = 3.0 * h_hist[0, k] - 3.0 * h_hist[1, k] + h_hist[2, k]
+        s = cvec[rg] - p[rg, rg] * kv * static_mesh
+        for j in range(rg):
+            s -= p[rg, j] * ypred[j]
+        yg = s / (1.0 + p[rg, rg] * kv)
+        ypred[rg] = kv * (yg + static_mesh)
         for k in range(r):
             s = cvec[k]
             for j in range(r):
@@ -250,13 +266,24 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, dynamic, u, ut, p, ua,
                 if not _lu_factor(lu, piv):
                     factored[0] = 0
                     return NOT_CONVERGED, step0 + n, res
+                # explicit inverse: a matrix-vector product per iteration is
+                # several times faster than two triangular solves at this size
+                for j in range(r):
+                    for k in range(r):
+                        col[k] = 0.0
+                    col[j] = 1.0
+                    _lu_solve(lu, piv, col)
+                    for k in range(r):
+                        jinv[k, j] = col[k]
                 factored[0] = 1
             stats[0] += 1
-            _lu_solve(lu, piv, fvec)
             res = 0.0
             for k in range(r):
-                y[k] -= fvec[k]
-                e = abs(fvec[k]) * y_scale[k]
+                s = 0.0
+                for j in range(r):
+                    s += jinv[k, j] * fvec[j]
+                y[k] -= s
+                e = abs(s) * y_scale[k]
                 if e > res:
                     res = e
             if not (res < 1e300):
@@ -283,21 +310,40 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, dynamic, u, ut, p, ua,
                 s -= di * u[i, k] * h[k]
             eta_new[i] = s
         for i in range(m):
-            if dynamic[i]:
-                acc = a0 * (eta_new[i] - eta[i]) - a2 * deta[i] - ddeta[i]
-                deta[i] = deta[i] + 0.5 * dt * (ddeta[i] + acc)
-                ddeta[i] = acc
+            acc = a0 * (eta_new[i] - eta[i]) - a2 * deta[i] - ddeta[i]
+            deta[i] = deta[i] + 0.5 * dt * (ddeta[i] + acc)
+            ddeta[i] = acc
             eta[i] = eta_new[i]
-        # outputs
+        # outputs: record, filter, decimate
         for b in range(nb):
             base = N_OUT * b
             for c in range(3):
-                out[n, base + c] = qs_xyz[b, c] + y[5 * b + c]
+                rec[base + c] = qs_xyz[b, c] + y[5 * b + c]
                 s = 0.0
                 row = 3 * b + c
                 for i in range(m):
                     s += ua[row, i] * ddeta[i]
-                out[n, base + 3 + c] = s
-            out[n, base + 6] = math.sqrt(forces[b, 0] ** 2 + forces[b, 1] ** 2)
-            out[n, base + 7] = forces[b, 2]
+                rec[base + 3 + c] = s
+            rec[base + 6] = math.sqrt(forces[b, 0] ** 2 + forces[b, 1] ** 2)
+            rec[base + 7] = forces[b, 2]
+        pos = ring_pos[0]
+        for c in range(ncol):
+            ring[pos, c] = rec[c]
+        ring_pos[0] = (pos + 1) % ntaps
+        step = step0 + n + 1
+        rel = step - first_out_step
+        if rel >= 0 and rel % steps_per_sample == 0:
+            i_out = rel // steps_per_sample
+            if i_out < n_out:
+                for c in range(ncol):
+                    rec[c] = 0.0
+                for j in range(ntaps):
+                    idx = pos - j
+                    if idx < 0:
+                        idx += ntaps
+                    tj = taps[j]
+                    for c in range(ncol):
+                        rec[c] += tj * ring[idx, c]
+                for c in range(ncol):
+                    out[i_out, c] = rec[c]
     return OK, step0 + n_steps, 0.0
