@@ -7,10 +7,8 @@ the inputs of the Newmark kernel, runs it in chunks, low-pass filters and
 decimates the internal-rate record to ``simulation.fs_hz``, and adds sensor
 noise.
 
-Band limit: the output is trustworthy up to 0.4 · ``simulation.fs_hz``
-(4 kHz at the default 10 kHz; the anti-alias filter passes 0–0.4 fs flat
-and the internal step keeps Newmark's frequency warping below 1 % there with
-the default 2 steps per sample... see :func:`band_limit_hz`).
+Band limit: see :func:`band_limit_hz` — 2 kHz at the default settings
+(output 10 kHz, internal 20 kHz).
 """
 from __future__ import annotations
 
@@ -41,8 +39,16 @@ REFRESH_RATIO = 0.1
 
 
 def band_limit_hz(recipe: Recipe) -> float:
-    """Upper end of the trustworthy output band, Hz: 0.4 · ``simulation.fs_hz``."""
-    return 0.4 * recipe["simulation.fs_hz"]
+    """Upper end of the trustworthy output band, Hz.
+
+    ``min(0.4 fs, 0.1 fs_internal)`` with ``fs_internal = fs · steps_per_sample``:
+    the anti-alias filter is flat to 0.4 fs, and below a tenth of the internal
+    rate halving the time step changes the amplitude spectrum by less than 2 %
+    (measured in tests/solver/test_accuracy.py). 2 kHz at the defaults
+    (fs = 10 kHz, 2 steps per sample); 4 kHz with 4 steps per sample.
+    """
+    fs = recipe["simulation.fs_hz"]
+    return min(0.4 * fs, 0.1 * fs * recipe["simulation.steps_per_sample"])
 
 
 def scenario_labels(recipe: Recipe) -> dict:
@@ -110,6 +116,46 @@ def _fault_terms(system: sysmod.System, recipe: Recipe, rng: np.random.Generator
     return terms
 
 
+PREWARP = True
+
+
+def prewarp(omega_rad_s: np.ndarray, damping_ratio: float, dt: float, limit: float = 1.2):
+    """Modal parameters that make average-acceleration Newmark reproduce each resonance.
+
+    The trapezoidal rule responds to a forcing frequency ω as the continuous
+    system does at ω' = (2/Δt) tan(ωΔt/2) (its period elongation; Bathe 1996
+    §9.4). For a mode of frequency ω and damping ζ, with x = ωΔt/2, we use
+
+    * ω̃ = (2/Δt) tan x: the discrete resonance falls at exactly ω;
+    * ζ̃ = ζ · 2x / sin 2x: its half-power bandwidth is the physical 2ζω;
+    * a force (and displacement) gain g = tan x / (x cos² x) on the mode, which
+      undoes the compression dω/dω' = cos² x of the frequency axis, so that the
+      response near resonance has the physical height;
+
+    The static compliance changes from 1/ω² to g/ω̃²; the caller restores it
+    with a static feedthrough (1/ω² − g/ω̃²). Applied to modes with x <
+    ``limit``; higher modes are left as they are.
+
+    Deviation from plain Newmark (the paper gives no time step): without it a
+    mesh harmonic near a lightly damped mode changes by tens of per cent when
+    Δt halves; with it by about 1 % (see tests/solver/test_accuracy.py).
+
+    Returns
+    -------
+    omega, zeta, gain : ndarray
+    """
+    x = omega_rad_s * dt / 2
+    warp = (x > 0) & (x < limit)
+    omega = omega_rad_s.copy()
+    zeta = np.full(len(omega), float(damping_ratio))
+    gain = np.ones(len(omega))
+    xw = x[warp]
+    omega[warp] = 2.0 / dt * np.tan(xw)
+    zeta[warp] = damping_ratio * 2 * xw / np.sin(2 * xw)
+    gain[warp] = np.tan(xw) / (xw * np.cos(xw) ** 2)
+    return omega, zeta, gain
+
+
 def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | None = None) -> dict:
     """All arrays and scalars of :func:`faultgen.solver.newmark.integrate` for one scenario.
 
@@ -123,7 +169,12 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
     phi = basis.shapes[:, dynamic]
     omega = basis.omega_rad_s[dynamic]
     dt = 1.0 / (sim["fs_hz"] * sim["steps_per_sample"])
-    damping = 2.0 * sim["damping_ratio"] * omega
+    omega_true = omega
+    if PREWARP:
+        omega, zeta, gain = prewarp(omega, sim["damping_ratio"], dt)
+    else:
+        zeta, gain = np.full(len(omega), sim["damping_ratio"]), np.ones(len(omega))
+    damping = 2.0 * zeta * omega
     omega2 = omega ** 2
     d_inv = 1.0 / (4.0 / dt ** 2 + (2.0 / dt) * damping + omega2)
     bdofs = np.array([d for s in system.bearings for d in s.dofs])
@@ -131,14 +182,25 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
     def coupling(shapes):
         return np.hstack([shapes[bdofs, :].T, (system.mesh_vector @ shapes)[:, None]])
 
-    u = np.ascontiguousarray(coupling(phi))
+    root_gain = np.sqrt(gain)
+    u = np.ascontiguousarray(coupling(phi) * root_gain[:, None])
     p = u.T @ (d_inv[:, None] * u)
-    if (~dynamic).any():  # massless static correction vectors: U_s diag(1/ω²) U_sᵀ
-        u_s = coupling(basis.shapes[:, ~dynamic])
-        p += u_s.T @ (u_s / basis.omega_rad_s[~dynamic][:, None] ** 2)
-    p = np.ascontiguousarray(p)
+    # static feedthrough that restores each prewarped mode's static compliance 1/ω²
+    rigid = omega_true <= 0
+    feed = np.where(rigid, 0.0, 1.0 / np.where(rigid, 1.0, omega_true) ** 2
+                    - gain / np.where(rigid, 1.0, omega) ** 2)
+    u_raw = coupling(phi)
+    p += u_raw.T @ (feed[:, None] * u_raw)
     xyz = np.array([s.dofs[c] for s in system.bearings for c in range(3)])
-    ua = np.ascontiguousarray(phi[xyz, :])
+    pm = phi[xyz, :] @ (feed[:, None] * u_raw)  # massless part seen at the bearing x, y, z
+    if (~dynamic).any():  # massless static correction vectors: U_s diag(1/ω²) U_sᵀ
+        shapes_s = basis.shapes[:, ~dynamic]
+        w2_s = basis.omega_rad_s[~dynamic][:, None] ** 2
+        u_s = coupling(shapes_s)
+        p += u_s.T @ (u_s / w2_s)
+        pm += shapes_s[xyz, :] @ (u_s / w2_s)
+    p = np.ascontiguousarray(p)
+    ua = np.ascontiguousarray(phi[xyz, :] * root_gain[None, :])
     static = system.static
     qs = static.displacement_m
     qs_b = np.ascontiguousarray(qs[bdofs].reshape(4, 5))
@@ -153,7 +215,8 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
     offsets = np.cumsum([0] + [t.n_terms for t in terms]).astype(np.int64)
     allt = combine_terms(*terms)
     return dict(
-        dt=dt, damping=damping, omega2=omega2, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T), p=p, ua=ua,
+        dt=dt, damping=damping, omega2=omega2, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T), p=p, ua=ua, pm=np.ascontiguousarray(pm),
+
         y_scale=np.concatenate([np.tile([1.0, 1.0, 1.0, ri, ri], 4), [1.0]]),
         hertz=sim["bearing_model"] == "hertz", qs_b=qs_b,
         qs_xyz=np.ascontiguousarray(qs_b[:, :3]), fb0=np.ascontiguousarray(static.bearing_force),
@@ -188,17 +251,17 @@ class _State:
         self.stats = np.zeros(3, np.int64)
 
 
-def _kernel_call(args: dict, state: _State, n_steps: int, step0: int, out: np.ndarray, reuse_tangent=True,
-                 refresh_ratio=REFRESH_RATIO):
+def _kernel_call(args: dict, state: _State, n_steps: int, step0: int, out: np.ndarray, first_out_step: int = 0,
+                 reuse_tangent=True, refresh_ratio=REFRESH_RATIO):
     a = args
     return newmark.integrate(
         n_steps, step0, a["dt"], a["damping"], a["omega2"], a["d_inv"], a["u"], a["ut"], a["p"], a["ua"],
-        a["y_scale"], a["hertz"], a["qs_b"], a["qs_xyz"], a["fb0"], a["kb0"], a["cage_rate"], a["cos_base"],
+        a["pm"], a["y_scale"], a["hertz"], a["qs_b"], a["qs_xyz"], a["fb0"], a["kb0"], a["cage_rate"], a["cos_base"],
         a["sin_base"], a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"],
         a["geom"], a["hand"], a["preload"], a["kp"], a["mesh_hz"], a["mesh_shape"], a["k_mean"],
         a["static_mesh"], a["tol"], a["max_iter"], reuse_tangent, refresh_ratio, state.eta, state.deta,
         state.ddeta, state.y, state.h_hist, state.lu, state.piv, state.jinv, state.factored,
-        a["taps"], state.ring, state.ring_pos, a["first_out_step"], a["steps_per_sample"], out, state.stats)
+        a["taps"], state.ring, state.ring_pos, first_out_step, a["steps_per_sample"], out, state.stats)
 
 
 def _initial_acceleration(args: dict, state: _State) -> None:
@@ -215,14 +278,51 @@ def anti_alias_filter(steps_per_sample: int) -> np.ndarray:
     """Linear-phase FIR taps for decimation by ``steps_per_sample``.
 
     Kaiser window, ≥ 80 dB stop band from 0.6 fs_out (what folds into
-    0–0.4 fs_out), pass band flat to 0.4 fs_out. An odd number of taps whose
-    group delay is a multiple of ``steps_per_sample``.
+    0–0.4 fs_out), pass band flat to 0.4 fs_out. An odd number of taps.
     """
     k = steps_per_sample
-    numtaps, beta = scipy.signal.kaiserord(80.0, 0.2 / k * 2)  # width (0.4..0.6 fs_out) in Nyquist units
+    if k == 1:
+        return np.ones(1)
+    numtaps, beta = scipy.signal.kaiserord(80.0, 0.4 / k)  # transition 0.4..0.6 fs_out, Nyquist units
     half = -(-(numtaps - 1) // 2)
-    half = -(-half // k) * k
     return scipy.signal.firwin(2 * half + 1, 1.0 / k, window=("kaiser", beta))
+
+
+def _cosine_fit(theta: np.ndarray, target: np.ndarray, half_length: int) -> np.ndarray:
+    """Symmetric FIR (2·half_length + 1 taps) whose response c0 + 2 Σ c_k cos kθ fits ``target``."""
+    basis = np.hstack([np.ones((len(theta), 1)), 2 * np.cos(np.outer(theta, np.arange(1, half_length + 1)))])
+    coef = np.linalg.lstsq(basis, target, rcond=None)[0]
+    return np.concatenate([coef[:0:-1], coef])
+
+
+#: half length of the output-rate acceleration filters, samples
+ACCELERATION_FILTER_HALF = 16
+
+
+def acceleration_filters(steps_per_sample: int, fs_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Output-rate FIRs that complete the acceleration channels (least squares to 0.45 fs).
+
+    * ``correct``: response (x / tan x)², x = ωΔt/2. Average-acceleration
+      Newmark gives ü = −ω'² u with ω' = (2/Δt) tan(ωΔt/2) for a signal at ω;
+      this restores −ω² u.
+    * ``second_derivative``: response −ω², applied to the massless part of the
+      displacement (static correction and prewarp feedthrough), which has no
+      state, hence no acceleration of its own, in the integrator.
+
+    Both act on signals already low-passed to 0.4 fs (0.6 fs stop band).
+    """
+    theta = np.pi * np.linspace(0.0, 0.9, 600)  # output-rate frequency, rad/sample (π = fs/2)
+    x = theta / (2 * steps_per_sample)
+    correct_target = np.ones_like(x)
+    correct_target[1:] = (x[1:] / np.tan(x[1:])) ** 2
+    correct = _cosine_fit(theta, correct_target, ACCELERATION_FILTER_HALF)
+    second = _cosine_fit(theta, -(theta * fs_hz) ** 2, ACCELERATION_FILTER_HALF)
+    return correct, second
+
+
+#: columns of the kernel record: 4 × N_OUT channels, then the massless x, y, z of the 4 bearings
+N_RECORD = 4 * newmark.N_OUT + 12
+_ACC_COLUMNS = np.array([newmark.N_OUT * b + 3 + c for b in range(4) for c in range(3)])
 
 
 def _initial_record(args: dict) -> np.ndarray:
@@ -231,7 +331,7 @@ def _initial_record(args: dict) -> np.ndarray:
     rec[:, :3] = args["qs_xyz"]
     rec[:, 6] = np.hypot(args["fb0"][:, 0], args["fb0"][:, 1])
     rec[:, 7] = args["fb0"][:, 2]
-    return rec.ravel()
+    return np.concatenate([rec.ravel(), np.zeros(12)])
 
 
 def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tuple[np.ndarray, dict]:
@@ -240,21 +340,26 @@ def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tu
     k = sim["steps_per_sample"]
     dt = args["dt"]
     n_out = int(round(sim["duration_s"] * sim["fs_hz"]))
+    pad = ACCELERATION_FILTER_HALF  # extra output samples at both ends for the output-rate filters
     settle_steps = int(round(sim["settle_s"] / dt))
-    taps = anti_alias_filter(k) if k > 1 else np.ones(1)
+    taps = anti_alias_filter(k)
     delay = (len(taps) - 1) // 2  # group delay of the linear-phase filter, internal steps
-    args = dict(args, taps=taps, first_out_step=settle_steps + delay, steps_per_sample=k)
-    total = settle_steps + delay + (n_out - 1) * k
+    first = settle_steps + delay - pad * k  # may be negative: the system rests at q_s before t = 0
+    n_rec = n_out + 2 * pad
+    total = first + (n_rec - 1) * k
+    args = dict(args, taps=taps, steps_per_sample=k)
     m, r = args["u"].shape
-    state = _State(m, r, len(taps))
+    state = _State(m, r, len(taps), N_RECORD)
     state.ring[:] = _initial_record(args)
     _initial_acceleration(args, state)
-    result = np.full((n_out, 4 * newmark.N_OUT), np.nan)
+    record = np.full((n_rec, N_RECORD), np.nan)
+    n_before = -(-(1 - first) // k) if first < 1 else 0  # output rows that fall before the first step
+    record[:n_before] = _initial_record(args)  # the static state, as the filter would give it
     step = 0
     t0 = time.perf_counter()
     while step < total:
         n = min(CHUNK_STEPS, total - step)
-        status, at, res = _kernel_call(args, state, n, step, result)
+        status, at, res = _kernel_call(args, state, n, step, record, first)
         if status != newmark.OK:
             what = "Newton did not converge" if status == newmark.NOT_CONVERGED else "the solution is not finite"
             raise SimulationError(f"{what} at step {at + 1} (t = {(at + 1) * dt:.6f} s); largest correction "
@@ -263,8 +368,14 @@ def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tu
         if progress is not None:
             progress(step / total)
     wall = time.perf_counter() - t0
-    if not np.all(np.isfinite(result)):
+    if not np.all(np.isfinite(record)):
         raise SimulationError("the decimated signals contain non-finite values")
+    correct, second = acceleration_filters(k, sim["fs_hz"])
+    result = record[pad:pad + n_out, :4 * newmark.N_OUT].copy()
+    acc = record[:, _ACC_COLUMNS]
+    massless = record[:, 4 * newmark.N_OUT:]
+    result[:, _ACC_COLUMNS] = (scipy.signal.convolve(acc, correct[:, None], mode="valid")
+                               + scipy.signal.convolve(massless, second[:, None], mode="valid"))
     stats = state.stats
     info = {
         "internal_steps": int(total), "time_step_s": dt, "wall_time_s": wall,

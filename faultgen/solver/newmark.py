@@ -156,7 +156,7 @@ def _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, 
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
+def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, pm, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
               cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp, wav_phase,
               geom, hand, preload, kp, mesh_hz, mesh_shape, k_mean, static_mesh, tol, max_iter,
               reuse_tangent, refresh_ratio, eta, deta, ddeta, y, h_hist, lu, piv, jinv, factored,
@@ -164,16 +164,20 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, y_scale,
     """Advance ``n_steps`` Newmark steps from step index ``step0``; state arrays are updated in place.
 
     ``omega2``, ``damping``, ``d_inv``, ``u``, ``ut`` and ``ua`` hold the m
-    dynamic modes only. Static correction vectors are massless (ω² η = −Uᵀ h):
-    they have no state and enter through ``p`` = Σ over all vectors of
-    U D⁻¹ Uᵀ alone (their acceleration, above the output band, is left out).
+    dynamic modes only. The massless part of the response (static correction
+    vectors, ω² η = −Uᵀ h, and the static feedthrough of prewarped modes) has no
+    state: it enters through ``p`` alone; its share of the bearing x, y, z
+    displacements is recorded separately so that its acceleration can be
+    formed after decimation (differentiating it here would amplify the Newton
+    error).
 
     Returns ``(status, step, residual)``; ``status`` is :data:`OK`,
     :data:`NOT_CONVERGED` or :data:`NOT_FINITE`. Every step records, per
     bearing, x, y, z (m), ax, ay, az (m/s²), the radial force magnitude
     √(Fx² + Fy²) and the axial force Fz (N) of the balls on the inner ring into
     the ring buffer ``ring`` (len(taps), 4·N_OUT; position ``ring_pos[0]``);
-    the FIR anti-alias filter ``taps`` is applied at every
+    followed by the 12 massless displacements −``pm`` h (bearing x, y, z); the
+    FIR anti-alias filter ``taps`` is applied at every
     ``steps_per_sample``-th step from ``first_out_step`` on, and the filtered
     sample is written to ``out[i]``, ``i = (step − first_out_step) //
     steps_per_sample`` (decimation without storing the internal-rate record).
@@ -326,6 +330,13 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, y_scale,
                 rec[base + 3 + c] = s
             rec[base + 6] = math.sqrt(forces[b, 0] ** 2 + forces[b, 1] ** 2)
             rec[base + 7] = forces[b, 2]
+        # massless part of the bearing x, y, z displacements, −P_m h (its acceleration
+        # is added after decimation, by a band-limited second derivative)
+        for row in range(pm.shape[0]):
+            s = 0.0
+            for k in range(r):
+                s -= pm[row, k] * h[k]
+            rec[N_OUT * nb + row] = s
         pos = ring_pos[0]
         for c in range(ncol):
             ring[pos, c] = rec[c]
@@ -341,9 +352,8 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, y_scale,
                     idx = pos - j
                     if idx < 0:
                         idx += ntaps
-                    tj = taps[j]
                     for c in range(ncol):
-                        rec[c] += tj * ring[idx, c]
+                        rec[c] += taps[j] * ring[idx, c]
                 for c in range(ncol):
                     out[i_out, c] = rec[c]
     return OK, step0 + n_steps, 0.0
