@@ -153,7 +153,7 @@ def cmd_features(args) -> int:
     if args.json:
         _print_json(feats)
     else:
-        print(features_report(feats))
+        print(features_report(feats, machine=signals.machine))
     return 0
 
 

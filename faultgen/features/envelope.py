@@ -13,18 +13,31 @@ kurtosis of a band is that of its complex envelope ``c``,
 ``SK = E|c|^4 / (E|c|^2)^2 - 2``: 0 for Gaussian noise, -1 for a pure tone, large for
 impulsive content.
 
-Deviations from Antoni (2007). (i) The bands are cut in the FFT domain (a brick-wall
-partition of the spectrum, each band's complex envelope being the inverse FFT of its
-bins) instead of by the quasi-analytic FIR filter tree. The partition is exact (no
-overlap, no ripple), costs one FFT per level, and the envelope is then taken from
-exactly the band that was rated, with unit pass-band gain so that envelope line
-amplitudes are exact (a(1 + m cos) reads a m at the modulation frequency).
-(ii) A band is only taken when its SK is significant (above ``threshold_sigma``
-standard deviations of the SK of Gaussian noise, ``2 / sqrt(samples)``); otherwise the
-signal holds no impulsive content (the waviness faults of this model are
-deterministic modulations, not impacts) and the maximum of the kurtogram would pick a
-noise band at random. Feature extraction then demodulates a band around the mesh
-frequency, the carrier the defects modulate (``Feng +- fd``, PHYSICS.md section 4.4).
+Deviations from Antoni (2007)
+-----------------------------
+(i) The bands are cut in the FFT domain (a brick-wall partition of the spectrum, each
+band's complex envelope being the inverse FFT of its bins) instead of by the
+quasi-analytic FIR filter tree: exact (no overlap, no ripple), one FFT per level, and
+the envelope is then taken from exactly the band that was rated, with unit pass-band
+gain, so that envelope line amplitudes are exact (``a (1 + m cos)`` reads ``a m``).
+
+(ii) The FFT treats the record as periodic. The jump between its ends, and the
+spectral leakage of a strong line (the mesh) into the band next to it, would become
+bursts of high kurtosis. The kurtogram is therefore computed on the record under a
+Tukey window (cosine tapers over 25 % at each end, whose leakage falls as 1/f^3 a few
+bins off a line), and the SK corrected for the window's power profile ``g = w**2``:
+``SK = E|c|^4 / (E|c|^2)^2 / r - 2`` with ``r = <g^2> / <g>^2``, exact for
+stationary Gaussian noise (0) and a tone (-1). Its standard deviation for Gaussian
+noise, by the delta method on ``|c|^2 = g e``, ``e ~ Exp(1)``, is
+``sqrt(v / M)`` with ``v = 20 <g^4>/<g^2>^2 + 16 <g^2>/<g>^2 - 32 <g^3>/(<g><g^2>)``
+(``v = 4`` without a window), ``M`` the band's samples.
+
+(iii) A band is taken only when its SK is significant (above ``threshold_sigma``
+standard deviations). Otherwise the signal holds no impulsive content (the waviness
+faults of this model are deterministic modulations, not impacts) and the maximum of
+the kurtogram would pick a noise band at random; feature extraction then demodulates a
+band around the mesh frequency, the carrier that the defects modulate (``Feng +- fd``,
+PHYSICS.md section 4.4).
 """
 from __future__ import annotations
 
@@ -36,7 +49,7 @@ import numpy as np
 import scipy.fft
 import scipy.signal
 
-from .spectra import AmplitudeSpectrum, amplitude_spectrum
+from .spectra import amplitude_spectrum
 
 __all__ = [
     "kurtogram_band_counts",
@@ -49,6 +62,11 @@ __all__ = [
 
 #: Fewest complex-envelope samples for which a band's spectral kurtosis is estimated.
 MIN_BAND_SAMPLES = 32
+#: Tukey window of the kurtogram: fraction of the record in the two cosine tapers.
+KURTOGRAM_TAPER = 0.5
+#: Tukey window of the envelope: a short taper that only smooths the jump at the ends
+#: (the Hann window of the envelope spectrum is ~0 there, so line amplitudes are unchanged).
+ENVELOPE_TAPER = 0.02
 
 
 def kurtogram_band_counts(max_bands: int) -> tuple[int, ...]:
@@ -70,31 +88,44 @@ def _prev_fast_len(m: int) -> int:
     return m
 
 
-#: Fraction of the record tapered (cosine, half at each end) before band filtering.
-TAPER_FRACTION = 0.02
-#: Fraction of each band's complex envelope left out at each end of the record when
-#: its spectral kurtosis is estimated.
-SK_EDGE_FRACTION = 0.02
-
-
-@lru_cache(maxsize=16)
-def _taper(n: int) -> np.ndarray:
-    w = scipy.signal.windows.tukey(n, TAPER_FRACTION)
+@lru_cache(maxsize=32)
+def _tukey(n: int, alpha: float) -> np.ndarray:
+    w = scipy.signal.windows.tukey(n, alpha)
     w.setflags(write=False)
     return w
 
 
-def _tapered_rfft(x: np.ndarray) -> np.ndarray:
-    """rfft of the mean-removed signal under a 2 % Tukey taper.
+@lru_cache(maxsize=32)
+def _sk_window_factors(n: int) -> tuple[float, float]:
+    """(r, v) of the kurtogram window (module docstring, deviation ii)."""
+    g = _tukey(n, KURTOGRAM_TAPER) ** 2
+    g1, g2, g3, g4 = (float(np.mean(g ** k)) for k in (1, 2, 3, 4))
+    return g2 / g1 ** 2, 20 * g4 / g2 ** 2 + 16 * g2 / g1 ** 2 - 32 * g3 / (g1 * g2)
 
-    The FFT-domain filters treat the record as periodic: the jump between its last and
-    first samples, and the leakage of strong off-bin lines next to a band, become
-    bursts at the record ends, artefacts of high kurtosis. The taper smooths the jump;
-    the spectral kurtosis is estimated on the central 96 % of each band's envelope
-    where the taper is 1 (so it needs no correction), and the Hann window of the
-    envelope spectrum is ~0 where the taper acts (so the line amplitudes need none).
-    """
-    return scipy.fft.rfft((x - x.mean()) * _taper(x.shape[0]))
+
+@dataclass(frozen=True)
+class _Spectra:
+    """rfft of the mean-removed record under the kurtogram and the envelope windows."""
+
+    kurtogram: np.ndarray
+    envelope: np.ndarray
+    n: int
+    fs_hz: float
+    r: float
+    v: float
+
+    @property
+    def bin_hz(self) -> float:
+        return self.fs_hz / self.n
+
+
+def _spectra(x: np.ndarray, fs_hz: float, need_kurtogram: bool = True) -> _Spectra:
+    n = x.shape[0]
+    d = x - x.mean()
+    r, v = _sk_window_factors(n)
+    kurt = scipy.fft.rfft(d * _tukey(n, KURTOGRAM_TAPER)) if need_kurtogram else None
+    env = scipy.fft.rfft(d * _tukey(n, ENVELOPE_TAPER))
+    return _Spectra(kurt, env, n, float(fs_hz), r, v)
 
 
 @dataclass(frozen=True)
@@ -109,14 +140,11 @@ class Kurtogram:
         Band width of each level, Hz.
     spectral_kurtosis : tuple of ndarray
         SK of each band of each level (dimensionless; NaN for a silent band).
-    samples : tuple of int
-        Complex-envelope samples per band of each level: the SK of Gaussian noise has
-        standard deviation ``2 / sqrt(samples)`` (delta method on
-        ``|c|**2 ~ Exp``).
+    sigma : tuple of float
+        Standard deviation of the SK of Gaussian noise at each level.
     band_hz : tuple of (float, float) or None
-        Band of largest SK among the significant ones (SK above
-        ``threshold_sigma`` standard deviations of Gaussian noise), Hz; None when
-        no band is significant.
+        Band of largest SK among the significant ones (SK above ``threshold_sigma``
+        sigma), Hz; None when no band is significant.
     kurtosis : float
         SK of that band (NaN when None).
     max_band_hz : tuple of (float, float)
@@ -128,55 +156,52 @@ class Kurtogram:
     band_counts: tuple
     bandwidth_hz: tuple
     spectral_kurtosis: tuple
-    samples: tuple
+    sigma: tuple
     band_hz: tuple | None
     kurtosis: float
     max_band_hz: tuple
     max_kurtosis: float
 
 
-def _complex_sk(bands: np.ndarray) -> np.ndarray:
-    """SK of the complex envelopes (inverse FFT of each row of band bins), central part."""
+def _complex_sk(bands: np.ndarray, r: float) -> np.ndarray:
+    """Window-corrected SK of the complex envelopes (inverse FFT of each row of band bins)."""
     c = scipy.fft.ifft(bands, axis=-1)
-    edge = int(math.ceil(SK_EDGE_FRACTION * c.shape[-1]))
-    c = c[..., edge:c.shape[-1] - edge]
     p = c.real ** 2 + c.imag ** 2
-    m = p.shape[-1]
-    p2 = np.einsum("...j,...j->...", p, p) / m
+    p2 = np.einsum("...j,...j->...", p, p) / p.shape[-1]
     p1 = p.mean(axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(p1 > 0, p2 / (p1 * p1) - 2.0, np.nan)
+        return np.where(p1 > 0, p2 / (p1 * p1) / r - 2.0, np.nan)
 
 
-def _kurtogram_from_rfft(spec: np.ndarray, fs_hz: float, n: int, max_bands: int,
-                         min_bandwidth_hz: float, threshold_sigma: float) -> Kurtogram:
-    df = fs_hz / n
+def _kurtogram(sp: _Spectra, max_bands: int, min_bandwidth_hz: float,
+               threshold_sigma: float) -> Kurtogram:
+    df = sp.bin_hz
+    spec = sp.kurtogram
     n_bins = spec.shape[0]
-    counts, widths, sks, samples = [], [], [], []
-    full = (0.5 * df, (n_bins - 0.5) * df)
-    best, best_any = (-np.inf, None), (-np.inf, full)
+    counts, widths, sks, sigmas = [], [], [], []
+    best, best_any = (-np.inf, None), (-np.inf, (0.5 * df, (n_bins - 0.5) * df))
     for nb in kurtogram_band_counts(max_bands):
         m = (n_bins - 1) // nb
         if m < MIN_BAND_SAMPLES or (nb > 1 and m * df < min_bandwidth_hz):
             continue
         mf = _prev_fast_len(m)
-        sk = _complex_sk(spec[1:1 + m * nb].reshape(nb, m)[:, :mf])
+        sk = _complex_sk(spec[1:1 + m * nb].reshape(nb, m)[:, :mf], sp.r)
+        sigma = math.sqrt(sp.v / mf)
         counts.append(nb)
         widths.append(m * df)
         sks.append(sk)
-        samples.append(mf - 2 * int(math.ceil(SK_EDGE_FRACTION * mf)))
+        sigmas.append(sigma)
         if not np.any(np.isfinite(sk)):
             continue
-        limit = threshold_sigma * 2.0 / math.sqrt(samples[-1])
         i = int(np.nanargmax(sk))
-        lo = (0.5 + i * m) * df
+        band = ((0.5 + i * m) * df, (0.5 + (i + 1) * m) * df)
         if sk[i] > best_any[0]:
-            best_any = (float(sk[i]), (lo, lo + m * df))
-        if sk[i] > limit and sk[i] > best[0]:
-            best = (float(sk[i]), (lo, lo + m * df))
+            best_any = (float(sk[i]), band)
+        if sk[i] > threshold_sigma * sigma and sk[i] > best[0]:
+            best = (float(sk[i]), band)
     return Kurtogram(
         band_counts=tuple(counts), bandwidth_hz=tuple(widths), spectral_kurtosis=tuple(sks),
-        samples=tuple(samples), band_hz=best[1],
+        sigma=tuple(sigmas), band_hz=best[1],
         kurtosis=best[0] if best[1] is not None else math.nan,
         max_band_hz=best_any[1],
         max_kurtosis=best_any[0] if np.isfinite(best_any[0]) else math.nan)
@@ -200,16 +225,15 @@ def fast_kurtogram(x, fs_hz: float, max_bands: int = 64, min_bandwidth_hz: float
         should be at least twice the highest envelope line of interest.
     threshold_sigma : float
         A band is significant (impulsive) when its SK exceeds this many standard
-        deviations ``2 / sqrt(samples)`` of the SK of Gaussian noise.
+        deviations of the SK of Gaussian noise (module docstring).
 
     Returns
     -------
     Kurtogram
     """
     x = np.asarray(x, dtype=float)
-    spec = _tapered_rfft(x)
-    return _kurtogram_from_rfft(spec, float(fs_hz), x.shape[0], int(max_bands),
-                                float(min_bandwidth_hz), float(threshold_sigma))
+    return _kurtogram(_spectra(x, fs_hz), int(max_bands), float(min_bandwidth_hz),
+                      float(threshold_sigma))
 
 
 def _band_mask(n_bins: int, df: float, band_hz) -> np.ndarray:
@@ -219,57 +243,59 @@ def _band_mask(n_bins: int, df: float, band_hz) -> np.ndarray:
     return mask
 
 
-def _band_sk(spec: np.ndarray, df: float, band_hz) -> float:
-    """SK of the complex envelope of one band (NaN for a band of too few bins)."""
-    sel = spec[_band_mask(spec.shape[0], df, band_hz)]
+def _band_sk(sp: _Spectra, band_hz) -> float:
+    """Window-corrected SK of the complex envelope of one band (NaN for too few bins)."""
+    sel = sp.kurtogram[_band_mask(sp.kurtogram.shape[0], sp.bin_hz, band_hz)]
     if sel.shape[0] < MIN_BAND_SAMPLES:
         return math.nan
-    return float(_complex_sk(sel[:_prev_fast_len(sel.shape[0])]))
+    return float(_complex_sk(sel[:_prev_fast_len(sel.shape[0])], sp.r))
 
 
-def _envelope_from_rfft(spec: np.ndarray, n: int, fs_hz: float, band_hz) -> np.ndarray:
-    mask = _band_mask(spec.shape[0], fs_hz / n, band_hz)
-    band_signal = scipy.fft.irfft(np.where(mask, spec, 0.0), n)
+def _envelope(sp: _Spectra, band_hz) -> np.ndarray:
+    mask = _band_mask(sp.envelope.shape[0], sp.bin_hz, band_hz)
+    band_signal = scipy.fft.irfft(np.where(mask, sp.envelope, 0.0), sp.n)
     return np.abs(scipy.signal.hilbert(band_signal))
 
 
 def band_envelope(x, fs_hz: float, band_hz) -> np.ndarray:
     """Envelope of the band ``[lo, hi]`` of ``x``: ideal band-pass, then Hilbert transform.
 
-    The band-pass keeps the FFT bins of ``[lo, hi]`` of the mean-removed, 2 %-tapered
-    signal (brick wall, unit gain); the envelope is
+    The band-pass keeps the FFT bins of ``[lo, hi]`` of the mean-removed signal under a
+    2 % Tukey taper (brick wall, unit gain); the envelope is
     ``|scipy.signal.hilbert(band_signal)|``, the magnitude of the analytic signal.
     Unit: that of ``x``.
     """
     x = np.asarray(x, dtype=float)
     if not band_hz[1] > band_hz[0]:
         raise ValueError(f"envelope band must have hi > lo, got {tuple(band_hz)}")
-    spec = _tapered_rfft(x)
-    return _envelope_from_rfft(spec, x.shape[0], float(fs_hz), band_hz)
+    return _envelope(_spectra(x, fs_hz, need_kurtogram=False), band_hz)
 
 
-def choose_band(spec: np.ndarray, fs_hz: float, n: int, *, band_hz=None,
-                fallback_band_hz=None, max_bands: int = 64, min_bandwidth_hz: float = 0.0,
-                threshold_sigma: float = 5.0):
+def choose_band(sp: _Spectra, *, band_hz=None, fallback_band_hz=None, max_bands: int = 64,
+                min_bandwidth_hz: float = 0.0, threshold_sigma: float = 5.0):
     """Envelope band: given, else the kurtogram's significant band, else the fallback.
 
-    Returns ``(band_hz, sk)``, the band and the SK of its complex envelope. Without a
-    significant band and without a fallback, the band of largest SK is used.
+    Returns ``(band_hz, sk)``: the band (clipped to ``0..fs/2``) and the SK of its
+    complex envelope (NaN for a band of fewer than 32 bins). Without a significant
+    band and without a fallback inside ``0..fs/2``, the band of largest SK is used.
+    A given band outside ``0..fs/2`` raises ValueError.
     """
-    df = fs_hz / n
+    nyq = 0.5 * sp.fs_hz
+
+    def clip(b):
+        return (max(0.0, float(b[0])), min(nyq, float(b[1])))
+
     if band_hz is None:
-        kg = _kurtogram_from_rfft(spec, fs_hz, n, int(max_bands), float(min_bandwidth_hz),
-                                  float(threshold_sigma))
+        kg = _kurtogram(sp, int(max_bands), float(min_bandwidth_hz), float(threshold_sigma))
         if kg.band_hz is not None:
             return kg.band_hz, kg.kurtosis
-        if fallback_band_hz is None:
+        if fallback_band_hz is None or not clip(fallback_band_hz)[1] > clip(fallback_band_hz)[0]:
             return kg.max_band_hz, kg.max_kurtosis
         band_hz = fallback_band_hz
-    nyq = 0.5 * fs_hz
-    band = (max(0.0, float(band_hz[0])), min(nyq, float(band_hz[1])))
+    band = clip(band_hz)
     if not band[1] > band[0]:
         raise ValueError(f"envelope band {tuple(band_hz)} lies outside 0..{nyq} Hz")
-    return band, _band_sk(spec, df, band)
+    return band, _band_sk(sp, band)
 
 
 def envelope_spectrum(x, fs_hz: float, band_hz=None, *, fallback_band_hz=None,
@@ -301,10 +327,8 @@ def envelope_spectrum(x, fs_hz: float, band_hz=None, *, fallback_band_hz=None,
         Spectral kurtosis of that band.
     """
     x = np.asarray(x, dtype=float)
-    fs_hz = float(fs_hz)
-    spec = _tapered_rfft(x)
-    band, sk = choose_band(spec, fs_hz, x.shape[0], band_hz=band_hz,
-                           fallback_band_hz=fallback_band_hz, max_bands=max_bands,
-                           min_bandwidth_hz=min_bandwidth_hz, threshold_sigma=threshold_sigma)
-    env = _envelope_from_rfft(spec, x.shape[0], fs_hz, band)
-    return amplitude_spectrum(env, fs_hz), band, sk
+    sp = _spectra(x, fs_hz)
+    band, sk = choose_band(sp, band_hz=band_hz, fallback_band_hz=fallback_band_hz,
+                           max_bands=max_bands, min_bandwidth_hz=min_bandwidth_hz,
+                           threshold_sigma=threshold_sigma)
+    return amplitude_spectrum(_envelope(sp, band), fs_hz), band, sk

@@ -29,15 +29,19 @@ are written with 3 significant digits, ``.`` as ``p`` (``o0p25_0p354``). Example
 ``b1_ay_m_s2__sb__inner_l09_in__db_re_feng``.
 
 NaN appears only (i) for a line, sideband set or order band that lies above the
-Nyquist frequency and (ii) for the crest factor, skewness and kurtosis of a constant
-channel (undefined).
+Nyquist frequency, (ii) for the crest factor, skewness and kurtosis of a constant
+channel (undefined) and (iii) for ``envband__sk`` of a band of fewer than 32 bins.
 
-Column count (paper machine, Z = 10, defaults): 169 per channel of the default subset
-(accelerations and bearing forces, 20 of the 32 channels), 3380 in all.
-Change the set with :class:`FeatureConfig`, e.g. ``FeatureConfig(quantities=None)``
-(all channels), ``FeatureConfig(channels=('b1_ax_m_s2',))``,
-``FeatureConfig(mesh_sidebands=False)`` (drops the 2 x 28 ``feng_p/m`` lines of each
-channel), ``FeatureConfig(ball_orders=(2,), inner_orders=(9, 11))``.
+Column count (paper machine, Z = 10, defaults): 169 per channel = 7 statistics
++ 2 x 44 spectrum lines (``feng, feng2x``, 14 rate lines, 28 ``Feng +- x``) + 9
+sideband sets + 18 order bands + 3 envelope-band values + 2 x 14 envelope lines + 16
+envelope order bands; 3380 for the default subset (accelerations and bearing forces,
+20 of the 32 channels). Change it with :class:`FeatureConfig`, e.g.
+``FeatureConfig(quantities=None)`` (all 32 channels, 5408 columns),
+``FeatureConfig(channels=('b1_ax_m_s2',))``, ``FeatureConfig(mesh_sidebands=False)``
+(drops the 28 ``Feng +- x`` lines, 56 columns per channel),
+``FeatureConfig(ball_orders=(2,), inner_orders=(9, 11))``,
+``FeatureConfig(waviness_harmonics=2)`` (adds the 2nd harmonics of the waviness lines).
 """
 from __future__ import annotations
 
@@ -48,7 +52,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..signals import BEARINGS, CHANNEL_QUANTITIES
-from .envelope import _envelope_from_rfft, _tapered_rfft, choose_band
+from .envelope import _envelope, _spectra, choose_band
 from .lines import ChannelLines, bearing_of_channel, channel_lines, max_rate_hz
 from .sidebands import sideband_indicators
 from .spectra import AmplitudeSpectrum, amplitude_spectrum, band_rms, measure_lines
@@ -108,7 +112,10 @@ class FeatureConfig:
     sideband_orders : int
         ``k = 1..sideband_orders`` in the sideband indicators.
     tolerance_bins : float
-        Line search half-width in bins (>= 0.5).
+        Line search half-width in bins (>= 0.5). 1 finds the peak bin of an exact
+        line (within half a bin of it) and keeps neighbouring lines out: lines
+        0.65 Hz apart (inner l = Z-1 and ball 2 fb - fc at 20 Hz) need records of
+        >= 4 s to be told apart at all.
     tolerance_pct : float
         Extra half-width for slip, percent of the slipping part of a line (bearing
         lines); 0 for simulated runs (no slip), ~1-2 for measured data.
@@ -141,7 +148,7 @@ class FeatureConfig:
     waviness_harmonics: int = 1
     mesh_sidebands: bool = True
     sideband_orders: int = 3
-    tolerance_bins: float = 2.0
+    tolerance_bins: float = 1.0
     tolerance_pct: float = 0.0
     floor_halfwidth_bins: int = 50
     envelope_band_hz: tuple | None = None
@@ -335,14 +342,14 @@ def _channel_features(x: np.ndarray, fs: float, plan: ChannelPlan, cfg: FeatureC
     e = np.asarray(cfg.order_band_edges) * shaft_hz
     values += band_rms(spec, e[:-1], e[1:]).tolist()
 
-    raw = _tapered_rfft(x)
+    sp = _spectra(x, fs)
     feng = plan.lines.mesh_hz
     fallback = None if feng is None else (feng - 0.5 * plan.min_band_hz, feng + 0.5 * plan.min_band_hz)
-    band, sk = choose_band(raw, fs, x.shape[0], band_hz=cfg.envelope_band_hz,
+    band, sk = choose_band(sp, band_hz=cfg.envelope_band_hz,
                            fallback_band_hz=fallback, max_bands=cfg.kurtogram_max_bands,
                            min_bandwidth_hz=plan.min_band_hz,
                            threshold_sigma=cfg.kurtogram_threshold_sigma)
-    env = amplitude_spectrum(_envelope_from_rfft(raw, x.shape[0], fs, band), fs)
+    env = amplitude_spectrum(_envelope(sp, band), fs)
     values += [float(band[0]), float(band[1]), float(sk)]
     amp, snr = _line_values(env, plan.lines.rate, cfg)
     values += np.column_stack([amp, snr]).ravel().tolist()
@@ -383,6 +390,9 @@ def extract_features(signals, config: FeatureConfig | None = None) -> dict:
     machine = signals.machine
     fs = float(signals.fs_hz)
     plans = plan_features(list(signals.channels), machine, cfg)
+    if cfg.envelope_band_hz is not None and not cfg.envelope_band_hz[0] < 0.5 * fs:
+        raise InputError(f"FeatureConfig.envelope_band_hz={cfg.envelope_band_hz}: must start "
+                         f"below the Nyquist frequency {0.5 * fs} Hz")
     shaft_hz = abs(float(machine["input_shaft_hz"]))
     out: dict = {}
     for plan in plans:

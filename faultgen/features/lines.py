@@ -36,8 +36,9 @@ coincidences depend on the bearing geometry and ``Z`` only (every line is
 proportional to the shaft speed), never on the speed or the label, so the line set
 of a channel is the same for every run of one machine.
 
-The hypotheses (for the sideband indicators) keep all their lines: ``<kind>_lNN_<s>``
-with the union of its radial and axial lines, and ``bpfo_<s>`` (``Z fc``, the
+The hypotheses (for the sideband indicators) keep all their fundamental lines (``max_k = 1``,
+the sideband orders k cover the harmonics): ``<kind>_lNN_<s>`` with the union of its
+radial and axial lines, and ``bpfo_<s>`` (``Z fc``, the
 ball-pass modulation of the bearing compliance).
 """
 from __future__ import annotations

@@ -109,6 +109,24 @@ def features_report(features: dict, top: int = 15, machine: dict | None = None,
             out.append(f"{ch:<24} {ln:<26} {_fmt(f, '9.3f') if f is not None else '':>9} "
                        f"{_fmt(d.get('amp'), '11.4g')} {d.get('unit', ''):<5} {_fmt(snr, '8.1f')}")
 
+    hyp_re = re.compile(r"^(?P<side>feng_[pm]_)?(?P<hyp>(?:inner|outer|ball)_l\d+)_[ra]\d+_(?P<shaft>in|out)$")
+    best: dict = {}
+    for (ch, k, ln), d in lines.items():
+        m = hyp_re.match(ln)
+        snr = d.get("snr", math.nan)
+        if k != "spec" or not m or math.isnan(snr):
+            continue
+        key = (m["hyp"], m["shaft"])
+        slot = 1 if m["side"] else 0
+        entry = best.setdefault(key, [(-math.inf, ""), (-math.inf, "")])
+        if snr > entry[slot][0]:
+            entry[slot] = (snr, ch)
+    if best:
+        out += ["", "Fault hypotheses: best ratio to the floor of the waviness lines fd and of Feng +- fd",
+                f"{'hypothesis':<18} {'fd: snr, dB':>12} {'channel':<22} {'Feng+-fd: snr, dB':>18} {'channel':<22}"]
+        for (hyp, shaft), ((s0, c0), (s1, c1)) in sorted(best.items(), key=lambda kv: -kv[1][0][0]):
+            out.append(f"{hyp + '_' + shaft:<18} {_fmt(s0, '12.1f')} {c0:<22} {_fmt(s1, '18.1f')} {c1:<22}")
+
     if sidebands:
         rows = sorted((r for r in sidebands if not math.isnan(r[0])), key=lambda r: -r[0])
         out += ["", "Largest mesh sideband energies (Feng +- k fd, k = 1..K, re the Feng line):",

@@ -31,7 +31,7 @@ def sideband_positions_hz(carrier_hz: float, modulation_hz, k_max: int = 3) -> n
 
 
 def sideband_indicators(spectrum: AmplitudeSpectrum, carrier_hz: float, hypotheses: dict, *,
-                        k_max: int = 3, tolerance_bins: float = 2.0,
+                        k_max: int = 3, tolerance_bins: float = 1.0,
                         tolerance_pct: float = 0.0) -> dict:
     """Sideband energy relative to the carrier line, dB, for each hypothesis.
 

@@ -50,12 +50,40 @@ def test_spectral_kurtosis_of_noise_and_tone():
     """SK = 0 for Gaussian noise, -1 for a pure tone (|c| constant)."""
     noise = np.random.default_rng(0).standard_normal(N)
     kg = fast_kurtogram(noise, FS, max_bands=64)
-    for sk, m in zip(kg.spectral_kurtosis, kg.samples):
-        assert np.all(np.abs(sk) < 5 * 2 / math.sqrt(m))      # 5 sigma of the estimator
+    for sk, sigma in zip(kg.spectral_kurtosis, kg.sigma):
+        assert np.all(np.abs(sk) < 5 * sigma)
     assert kg.band_hz is None                                  # nothing significant
     tone = np.cos(2 * np.pi * 1234.5 * t_s())
     spec, band, sk = envelope_spectrum(tone, FS, band_hz=(1000.0, 1500.0))
     assert sk == pytest.approx(-1.0, abs=0.01)
+
+
+def test_strong_line_next_to_a_band_edge_is_not_taken_for_impulsiveness():
+    """The leakage of a strong mesh line into the neighbouring band is not 'impulsive'."""
+    fs, n = 10_000.0, 2 ** 16
+    t = np.arange(n) / fs
+    x = (0.1 * np.random.default_rng(3).standard_normal(n) + np.cos(2 * np.pi * 520.03 * t)
+         + 0.3 * np.cos(2 * np.pi * 1040.06 * t))
+    kg = fast_kurtogram(x, fs, max_bands=64, min_bandwidth_hz=92)
+    assert kg.band_hz is None
+    assert kg.max_kurtosis < 5 * max(kg.sigma)
+
+
+def test_sk_of_noise_is_unbiased_with_the_stated_spread():
+    """Monte Carlo: the window-corrected SK of Gaussian noise has mean 0 and std ``sigma``."""
+    rng = np.random.default_rng(42)
+    n = 2 ** 15
+    vals = []
+    for _ in range(12):
+        kg = fast_kurtogram(rng.standard_normal(n), FS, max_bands=64)
+        i = kg.band_counts.index(64)
+        vals.append(kg.spectral_kurtosis[i])
+        sigma = kg.sigma[i]
+    vals = np.concatenate(vals)                              # 768 bands of 256 samples
+    assert abs(vals.mean()) < 4 * sigma / math.sqrt(vals.size) + 0.01
+    assert vals.std() == pytest.approx(sigma, rel=0.12)
+    # the no-window value would be 2 / sqrt(M); the Tukey window widens it
+    assert sigma > 2 / math.sqrt((n // 2) // 64)
 
 
 def _impulse_train(fd, fr, tau, sigma, seed=1):

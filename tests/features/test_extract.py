@@ -219,3 +219,35 @@ def test_report_lists_the_strongest_line(machine, mk_run):
     spec_part = text.split("Strongest lines in the spectrum")[1].splitlines()
     assert "bpfi_in" in spec_part[2] and "117.856" in spec_part[2]
     assert text.startswith(f"{len(row)} features, 1 channels")
+
+
+def test_order_bands_transfer_across_speeds(mk_machine):
+    """Lines at fixed orders of the input shaft give the same order-band levels at any speed."""
+    orders_amps = ((1.2, 0.3), (5.89, 0.2), (26.0, 1.0), (52.0, 0.4))
+    rows = []
+    for speed in (15.0, 30.0):
+        t = np.arange(2 ** 16) / FS
+        x = sum(a * np.sin(2 * np.pi * o * speed * t) for o, a in orders_amps)
+        x = x * (1 + 0.5 * np.cos(2 * np.pi * 2.4 * speed * t))     # envelope line, order 2.4
+        run = Signals({"b1_ax_m_s2": x}, FS, {"machine": mk_machine(speed)})
+        rows.append(extract_features(run, FeatureConfig(envelope_band_hz=(0.0, FS / 2))))
+    for key in rows[0]:
+        if "__ordspec__" in key or "__ordenv__" in key:
+            # bands holding a line agree to the percent; empty ones hold only window leakage
+            assert rows[1][key] == pytest.approx(rows[0][key], rel=0.03, abs=1e-4), key
+    # the 26th order (the mesh) (and its sidebands at 26 +- 2.4) sit in the 22.6-32 band
+    assert rows[0]["b1_ax_m_s2__ordspec__o22p6_32__rms_m_s2"] == pytest.approx(
+        math.sqrt(1.0 ** 2 + 0.25 * 2 * 0.5 ** 2) / math.sqrt(2), rel=0.02)
+
+
+def test_slip_tolerance(machine, mk_run):
+    """A bearing line 1 % off its kinematic value (slip) is found only with tolerance_pct."""
+    a, f = 2e-3, 117.8561 * 0.99
+    extra = {"b1_ax_m_s2": lambda t: a * np.sin(2 * np.pi * f * t)}
+    run = mk_run(machine, n=2 ** 16, extra=extra)
+    exact = extract_features(run, FeatureConfig(channels=("b1_ax_m_s2",)))
+    slip = extract_features(run, FeatureConfig(channels=("b1_ax_m_s2",), tolerance_pct=1.5))
+    key = "b1_ax_m_s2__spec__bpfi_in__amp_m_s2"
+    assert exact[key] < 0.2 * a
+    assert slip[key] == pytest.approx(a, rel=0.02)
+    assert list(exact) == list(slip)
