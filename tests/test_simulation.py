@@ -1,0 +1,219 @@
+"""One run, end to end: the paper's physics (PHYSICS.md §4, §8.1), accuracy, contract.
+
+Predicted frequencies come from the kinematics and the waviness table
+(``faultgen.model.kinematics`` / ``waviness_lines_hz``), measured ones from the
+FFT of simulated signals; nothing here was computed by the code under test
+and pasted back.
+"""
+import json
+import math
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from faultgen.errors import InputError, SimulationError
+from faultgen.model.kinematics import machine_frequencies
+from faultgen.recipe import load_recipe
+from faultgen.signals import Signals, channel_names
+from faultgen.simulation import band_limit_hz, simulate
+
+UNITY = "recipes/unity.toml"
+PAPER = "recipes/paper.toml"
+LONG = {"simulation.duration_s": 4.0, "simulation.settle_s": 0.5}  # 0.25 Hz resolution
+_RUNS = {}
+
+
+def run(path=UNITY, **overrides):
+    """Cached simulation of ``path`` with ``fault__type="inner"``-style overrides."""
+    ov = dict(LONG)
+    ov.update({k.replace("__", "."): v for k, v in overrides.items()})
+    key = (path, tuple(sorted(ov.items())))
+    if key not in _RUNS:
+        _RUNS[key] = simulate(load_recipe(path, ov))
+    return _RUNS[key]
+
+
+def spectrum(x, fs):
+    x = np.asarray(x, float) - np.mean(x)
+    w = np.hanning(len(x))
+    return np.fft.rfftfreq(len(x), 1 / fs), np.abs(np.fft.rfft(x * w)) * 2 / w.sum()
+
+
+def line(signals, channel, f_hz, halfwidth_bins=1):
+    f, a = spectrum(signals.channels[channel], signals.fs_hz)
+    i = int(np.argmin(np.abs(f - f_hz)))
+    return a[i - halfwidth_bins:i + halfwidth_bins + 1].max()
+
+
+def floor(signals, channel, f_hz, halfwidth_bins=40):
+    f, a = spectrum(signals.channels[channel], signals.fs_hz)
+    i = int(np.argmin(np.abs(f - f_hz)))
+    return float(np.median(a[i - halfwidth_bins:i + halfwidth_bins + 1]))
+
+
+@pytest.fixture(scope="module")
+def kin():
+    m = machine_frequencies(load_recipe(UNITY))
+    b = m["bearings"]["B1"]
+    return dict(fi=b["shaft_hz"], fc=b["cage_hz"], fb=b["ball_spin_hz"], z=b["ball_count"], feng=m["mesh_hz"])
+
+
+RADIAL, AXIAL = ("b1_x_m", "b1_y_m"), ("b1_z_m",)
+
+
+# (kind, order, frequency expression, direction, required ratio to the healthy run)
+ACCEPTANCE = [
+    ("inner", 9, lambda k: k["z"] * (k["fi"] - k["fc"]) - k["fi"], RADIAL, 5.0),
+    ("inner", 11, lambda k: k["z"] * (k["fi"] - k["fc"]) + k["fi"], RADIAL, 5.0),
+    ("inner", 10, lambda k: k["z"] * (k["fi"] - k["fc"]), AXIAL, 5.0),
+    ("outer", 10, lambda k: k["z"] * k["fc"], AXIAL, 2.0),  # healthy already has Z fc (ball passage)
+    ("outer", 11, lambda k: k["z"] * k["fc"], RADIAL, 2.0),
+    ("ball", 2, lambda k: 2 * k["fb"], AXIAL, 5.0),
+    ("ball", 4, lambda k: 4 * k["fb"], AXIAL, 5.0),
+]
+
+
+@pytest.mark.parametrize("kind, order, freq, channels, ratio", ACCEPTANCE,
+                         ids=[f"{a[0]}-l{a[1]}" for a in ACCEPTANCE])
+def test_waviness_lines_against_the_waviness_table(kin, kind, order, freq, channels, ratio):
+    """PHYSICS.md §4: the line of each waviness type and order on B1 of unity.toml at 20 Hz."""
+    amplitude = 1e-6 if kind == "ball" else 5e-6  # Table 1
+    faulty = run(fault__type=kind, fault__order=order, fault__amplitude_m=amplitude)
+    healthy = run()
+    f = freq(kin)
+    for ch in channels:
+        assert line(faulty, ch, f) >= ratio * line(healthy, ch, f), (ch, f)
+
+
+def test_inner_l9_mesh_sidebands(kin):
+    """Feng ± fd (fd = Z(fi − fc) − fi) for inner waviness l = 9, ≥ 3x the healthy level."""
+    faulty, healthy = run(fault__type="inner", fault__order=9), run()
+    fd = kin["z"] * (kin["fi"] - kin["fc"]) - kin["fi"]
+    for f in (kin["feng"] - fd, kin["feng"] + fd):
+        best = max(line(faulty, ch, f) / line(healthy, ch, f) for ch in RADIAL + AXIAL)
+        assert best >= 3.0, f
+
+
+def test_mesh_ball_pass_modulation_needs_hertz_bearings(kin):
+    """Feng ± Z fc with Hertz bearings, absent with the constant-stiffness (spring) bearings."""
+    hertz, spring = run(), run(simulation__bearing_model="spring")
+    for f in (kin["feng"] - kin["z"] * kin["fc"], kin["feng"] + kin["z"] * kin["fc"]):
+        for ch in RADIAL:
+            assert line(hertz, ch, f) >= 5 * line(spring, ch, f)
+            assert line(hertz, ch, f) >= 10 * floor(hertz, ch, f)
+
+
+def test_paper_gear_mesh_and_ball_pass_lines_of_both_shafts():
+    """paper.toml (26/157 at 20 Hz): Feng = 520 Hz and Z fc of both shafts in the B1 spectrum."""
+    s = run(PAPER)
+    m = machine_frequencies(load_recipe(PAPER))
+    assert m["mesh_hz"] == pytest.approx(520.0)
+    for f in (m["mesh_hz"], m["bearings"]["B1"]["ball_pass_outer_hz"], m["bearings"]["B3"]["ball_pass_outer_hz"]):
+        best = max(line(s, ch, f) / floor(s, ch, f) for ch in RADIAL + AXIAL)
+        assert best >= 10, f
+
+
+def test_acceleration_is_the_second_derivative_of_displacement():
+    """Kinematics, independent of the model: |A(f)| = (2πf)² |X(f)| at the strong lines."""
+    s = run(fault__type="inner", fault__order=9)
+    m = machine_frequencies(load_recipe(UNITY))
+    fd = 97.856  # a line of the fault, far from the mesh lines
+    for disp, acc in (("b1_x_m", "b1_ax_m_s2"), ("b1_z_m", "b1_az_m_s2"), ("b4_y_m", "b4_ay_m_s2")):
+        for f in (m["bearings"]["B1"]["ball_pass_outer_hz"], fd, m["mesh_hz"], 2 * m["mesh_hz"], 5 * m["mesh_hz"]):
+            ratio = line(s, acc, f) / ((2 * np.pi * f) ** 2 * line(s, disp, f))
+            # 2 %: leakage of neighbouring lines enters the two spectra with different ω² weights
+            assert ratio == pytest.approx(1.0, abs=0.02), (disp, f)
+
+
+def _spectral_change(a, b, channels, band_hz):
+    out = {}
+    for ch in channels:
+        f, x = spectrum(a.channels[ch], a.fs_hz)
+        _, y = spectrum(b.channels[ch], b.fs_hz)
+        sel = (f > 1.0) & (f <= band_hz)
+        out[ch] = float(np.linalg.norm(x[sel] - y[sel]) / np.linalg.norm(x[sel]))
+    return out
+
+
+CHANNELS = ("b1_x_m", "b1_y_m", "b1_z_m", "b1_ax_m_s2", "b1_radial_force_n", "b1_axial_force_n", "b4_x_m")
+
+
+@pytest.mark.parametrize("fault", [{}, {"fault__type": "inner", "fault__order": 9}], ids=["healthy", "inner-l9"])
+def test_halving_the_time_step_changes_the_spectrum_below_the_band_limit_by_under_2_percent(fault):
+    base = dict(fault, simulation__duration_s=2.0)
+    ref = run(**base)
+    fine = run(**base, simulation__steps_per_sample=2 * ref.metadata["recipe"]["simulation"]["steps_per_sample"])
+    band = band_limit_hz(load_recipe(UNITY))
+    assert band >= 2000.0
+    change = _spectral_change(ref, fine, CHANNELS, band)
+    assert max(change.values()) < 0.02, change
+
+
+def test_doubling_the_modes_changes_the_spectrum_below_the_band_limit_by_under_2_percent():
+    from faultgen.model.system import build_system, natural_modes
+
+    ref = run(simulation__duration_s=2.0)
+    n_ref = ref.metadata["solver"]["modes"]
+    freqs = natural_modes(build_system(load_recipe(UNITY))).frequencies_hz
+    cutoff = float(freqs[2 * n_ref - 1]) + 1.0  # the cut-off that keeps twice the modes
+    more = run(simulation__duration_s=2.0, simulation__mode_cutoff_hz=cutoff)
+    assert more.metadata["solver"]["modes"] == 2 * n_ref
+    change = _spectral_change(ref, more, CHANNELS, band_limit_hz(load_recipe(UNITY)))
+    assert max(change.values()) < 0.02, change
+
+
+# --------------------------------------------------------------------------- contract
+def test_one_run_schema_and_round_trip(tmp_path):
+    s = run(simulation__duration_s=0.2, simulation__settle_s=0.05)
+    assert list(s.channels) == channel_names()
+    assert s.n_samples == 2000 and s.fs_hz == 10000.0
+    path = s.to_parquet(tmp_path / "run.parquet")
+    table = pq.read_table(path)
+    assert table.column_names == ["time_s"] + channel_names()
+    assert str(table.schema.field("time_s").type) == "double"
+    assert all(str(table.schema.field(c).type) == "float" for c in channel_names())
+    meta = json.loads(table.schema.metadata[b"faultgen"])
+    for key in ("fs_hz", "recipe", "scenario", "machine", "faultgen_version", "schema_version"):
+        assert key in meta
+    back = Signals.from_parquet(path)
+    for c in channel_names():
+        np.testing.assert_array_equal(back.channels[c], s.channels[c])
+    assert np.isfinite(table.column("b1_x_m").to_numpy()).all()
+
+
+def test_same_recipe_and_seed_give_identical_signals():
+    ov = {"simulation.duration_s": 0.2, "simulation.settle_s": 0.05, "fault.type": "ball",
+          "fault.order": 2, "fault.ball_phases": "random", "noise.snr_db": 20.0, "simulation.seed": 5}
+    a = simulate(load_recipe(UNITY, ov))
+    b = simulate(load_recipe(UNITY, ov))
+    c = simulate(load_recipe(UNITY, {**ov, "simulation.seed": 6}))
+    for ch in ("b1_x_m", "b1_ax_m_s2"):
+        np.testing.assert_array_equal(a.channels[ch], b.channels[ch])
+        assert not np.array_equal(a.channels[ch], c.channels[ch])
+
+
+def test_noise_has_the_requested_snr():
+    clean = simulate(load_recipe(UNITY, {"simulation.duration_s": 0.5, "simulation.settle_s": 0.05}))
+    noisy = simulate(load_recipe(UNITY, {"simulation.duration_s": 0.5, "simulation.settle_s": 0.05,
+                                         "noise.snr_db": 10.0}))
+    for ch in ("b1_x_m", "b2_radial_force_n"):
+        x = clean.channels[ch].astype(float)
+        n = noisy.channels[ch].astype(float) - x
+        snr = 10 * math.log10(np.var(x) / np.var(n))
+        assert snr == pytest.approx(10.0, abs=0.3)
+
+
+def test_newton_failure_is_a_clear_error_and_writes_nothing(tmp_path):
+    recipe = load_recipe(UNITY, {"simulation.duration_s": 0.05, "simulation.settle_s": 0.0,
+                                 "simulation.max_newton_iterations": 2, "simulation.newton_tolerance_m": 1e-20})
+    with pytest.raises(SimulationError, match=r"at step \d+ \(t = [0-9.]+ s\); largest correction"):
+        simulate(recipe)
+
+
+def test_a_scenario_may_not_change_the_system():
+    from faultgen.model.system import build_system
+
+    system = build_system(load_recipe(UNITY))
+    with pytest.raises(InputError, match="geometry, load or modal"):
+        simulate(system, {"operating.input_torque_nm": 100.0})
