@@ -19,7 +19,8 @@ $(VENV)/.installed-dev: pyproject.toml
 	touch $(VENV)/.installed $@
 
 demo: $(VENV)/.installed
-	$(VENV)/bin/faultgen modes recipes/paper.toml
+	$(VENV)/bin/faultgen generate recipes/quick.toml --out data/quick --jobs $(JOBS) --resume
+	$(VENV)/bin/faultgen inspect data/quick
 
 test: $(VENV)/.installed-dev
 	$(PY) -m pytest -q

@@ -332,6 +332,19 @@ def hertz_constant(geometry: BearingGeometry, young_modulus_pa: float = 2.075e11
 
 
 # --------------------------------------------------------------------------- contact kernel
+@njit(cache=True, inline="always")
+def _groove_centres(q, c, sn, wav, j, r0, z0, a0, inner_radius_m):
+    """Radial and axial components (dr, dz) of O1j -> O2j for ball j, and the moment arms
+    (R, a) of its inner groove centre (paper eq. 8 with waviness, PHYSICS.md §3.3)."""
+    p_in = wav[0, j]
+    arm_r = inner_radius_m + p_in
+    arm_a = a0 + wav[2, j]
+    s_tilt = q[3] * sn - q[4] * c
+    dr = r0 + q[0] * c + q[1] * sn - arm_a * s_tilt + p_in - wav[1, j]
+    dz = z0 + q[2] + arm_r * s_tilt + wav[2, j] - wav[3, j]
+    return dr, dz, arm_r, arm_a
+
+
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
 def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius_m,
                         inner_offset_m, hand, preload_m, kp, force, stiffness,
@@ -384,11 +397,6 @@ def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius
     int
         Number of loaded balls.
     """
-    x = q[0]
-    y = q[1]
-    z = q[2]
-    tx = q[3]
-    ty = q[4]
     ca0 = math.cos(alpha0_rad)
     sa0 = math.sin(alpha0_rad)
     r0 = d0_m * ca0
@@ -405,12 +413,7 @@ def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius
     for j in range(cos_psi.shape[0]):
         c = cos_psi[j]
         sn = sin_psi[j]
-        p_in = wav[0, j]
-        arm_r = inner_radius_m + p_in
-        arm_a = a0 + wav[2, j]
-        s_tilt = tx * sn - ty * c
-        dr = r0 + x * c + y * sn - arm_a * s_tilt + p_in - wav[1, j]
-        dz = z0 + z + arm_r * s_tilt + wav[2, j] - wav[3, j]
+        dr, dz, arm_r, arm_a = _groove_centres(q, c, sn, wav, j, r0, z0, a0, inner_radius_m)
         d = math.sqrt(dr * dr + dz * dz)
         delta = max(d - d0_m - wav[4, j], 0.0)
         n_loaded += delta > 0.0
@@ -435,12 +438,7 @@ def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius
         for j in range(cos_psi.shape[0]):
             c = cos_psi[j]
             sn = sin_psi[j]
-            p_in = wav[0, j]
-            arm_r = inner_radius_m + p_in
-            arm_a = a0 + wav[2, j]
-            s_tilt = tx * sn - ty * c
-            dr = r0 + x * c + y * sn - arm_a * s_tilt + p_in - wav[1, j]
-            dz = z0 + z + arm_r * s_tilt + wav[2, j] - wav[3, j]
+            dr, dz, arm_r, arm_a = _groove_centres(q, c, sn, wav, j, r0, z0, a0, inner_radius_m)
             d = math.sqrt(dr * dr + dz * dz)
             delta = d - d0_m - wav[4, j]
             if delta <= 0.0 or d <= 0.0:

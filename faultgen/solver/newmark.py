@@ -270,24 +270,32 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, pm, y_sc
                 if not _lu_factor(lu, piv):
                     factored[0] = 0
                     return NOT_CONVERGED, step0 + n, res
-                # explicit inverse: a matrix-vector product per iteration is
-                # several times faster than two triangular solves at this size
-                for j in range(r):
-                    for k in range(r):
-                        col[k] = 0.0
-                    col[j] = 1.0
-                    _lu_solve(lu, piv, col)
-                    for k in range(r):
-                        jinv[k, j] = col[k]
+                if reuse_tangent:
+                    # explicit inverse: a matrix-vector product per iteration is
+                    # several times faster than two triangular solves at this size
+                    for j in range(r):
+                        for k in range(r):
+                            col[k] = 0.0
+                        col[j] = 1.0
+                        _lu_solve(lu, piv, col)
+                        for k in range(r):
+                            jinv[k, j] = col[k]
                 factored[0] = 1
             stats[0] += 1
+            if not reuse_tangent:  # exact Newton: one use of the factors, solve directly
+                _lu_solve(lu, piv, fvec)
+                for k in range(r):
+                    col[k] = fvec[k]
+            else:
+                for k in range(r):
+                    s = 0.0
+                    for j in range(r):
+                        s += jinv[k, j] * fvec[j]
+                    col[k] = s
             res = 0.0
             for k in range(r):
-                s = 0.0
-                for j in range(r):
-                    s += jinv[k, j] * fvec[j]
-                y[k] -= s
-                e = abs(s) * y_scale[k]
+                y[k] -= col[k]
+                e = abs(col[k]) * y_scale[k]
                 if e > res:
                     res = e
             if not (res < 1e300):

@@ -1,0 +1,212 @@
+"""Benchmark of one simulation: real-time factor of the Newmark–Newton kernel.
+
+Prints, for ``recipes/unity.toml`` at its default accuracy settings (healthy and
+inner-race l = 9): the real-time factor (simulated seconds per wall second, one
+core), µs per internal step, Newton iterations and tangent factorisations per
+step, and the numba compile time of a fresh process. Comparison runs:
+
+* the same kernel with exact Newton (tangent refreshed at every iteration),
+* the same equations of motion integrated by ``scipy.integrate.solve_ivp``
+  (LSODA, rtol 1e-6, a numba-compiled right-hand side; no static correction and
+  no prewarping, so that both solve the same ODE), with the ratio of the two
+  and the agreement of the two time histories.
+
+Run: ``python benchmarks/bench_simulate.py`` (or ``make bench``).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from faultgen import simulation as sim  # noqa: E402
+from faultgen.recipe import load_recipe  # noqa: E402
+from faultgen.solver import newmark  # noqa: E402
+
+UNITY = str(ROOT / "recipes" / "unity.toml")
+TARGET_RTF = 10.0
+
+
+def kernel_speed(overrides: dict, duration_s: float = 10.0, reuse_tangent: bool = True, repeat: int = 3) -> dict:
+    """Real-time factor of the kernel alone (best of ``repeat``), and its Newton statistics."""
+    recipe = load_recipe(UNITY, {"simulation.duration_s": duration_s, "simulation.settle_s": 0.0, **overrides})
+    system, recipe = sim._resolve(recipe, None)
+    args = sim.prepare(system, recipe)
+    k = recipe["simulation.steps_per_sample"]
+    n_steps = int(round(duration_s / args["dt"]))
+    args = dict(args, taps=sim.anti_alias_filter(k), steps_per_sample=k)
+    m, r = args["u"].shape
+    best, stats = np.inf, None
+    for _ in range(repeat):
+        state = sim._State(m, r, len(args["taps"]), sim.N_RECORD)
+        sim._initial_acceleration(args, state)
+        out = np.zeros((n_steps // k + 1, sim.N_RECORD))
+        t0 = time.perf_counter()
+        status = sim._kernel_call(args, state, n_steps, 0, out, reuse_tangent=reuse_tangent)
+        wall = time.perf_counter() - t0
+        assert status[0] == newmark.OK, status
+        if wall < best:
+            best, stats = wall, state.stats.copy()
+    return {
+        "real_time_factor": n_steps * args["dt"] / best,
+        "us_per_step": 1e6 * best / n_steps,
+        "newton_iterations_per_step": stats[0] / n_steps,
+        "factorisations_per_step": stats[1] / n_steps,
+        "modes": m, "internal_rate_hz": 1.0 / args["dt"],
+    }
+
+
+def simulate_speed(overrides: dict, duration_s: float = 10.0) -> dict:
+    """Real-time factor of ``faultgen.simulate`` end to end (integration, decimation, metadata)."""
+    recipe = load_recipe(UNITY, {"simulation.duration_s": duration_s, **overrides})
+    sim.simulate(recipe.with_overrides({"simulation.duration_s": 0.1}))  # warm: System cache, kernels
+    t0 = time.perf_counter()
+    s = sim.simulate(recipe)
+    wall = time.perf_counter() - t0
+    simulated = recipe["simulation.duration_s"] + recipe["simulation.settle_s"]
+    return {"real_time_factor": simulated / wall, "wall_s": wall, "integrator_share": s.metadata["solver"]["wall_time_s"] / wall}
+
+
+def compile_time() -> float:
+    """Seconds a fresh process with an empty numba cache spends before its first step."""
+    code = ("import time; t=time.perf_counter(); from faultgen.recipe import load_recipe; "
+            "from faultgen.simulation import simulate; "
+            f"simulate(load_recipe({UNITY!r}, {{'simulation.duration_s': 0.01, 'simulation.settle_s': 0.0}})); "
+            "print(time.perf_counter()-t)")
+    times = {}
+    with tempfile.TemporaryDirectory() as cache:
+        for label in ("cold", "warm"):
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            out = subprocess.run([sys.executable, "-c", code], env=env, cwd=ROOT, capture_output=True, text=True,
+                                 check=True)
+            times[label] = float(out.stdout.strip().splitlines()[-1])
+    return times["cold"] - times["warm"]
+
+
+# --------------------------------------------------------------------------- solve_ivp comparison
+def _ivp_model(duration_s: float):
+    recipe = load_recipe(UNITY, {"simulation.duration_s": duration_s, "simulation.settle_s": 0.0,
+                                 "simulation.static_correction": False})
+    system, recipe = sim._resolve(recipe, None)
+    prewarp = sim.PREWARP
+    sim.PREWARP = False  # the continuous equations of motion
+    try:
+        args = sim.prepare(system, recipe)
+    finally:
+        sim.PREWARP = prewarp
+    return recipe, args
+
+
+def _make_rhs(a):
+    from numba import njit
+
+    omega2, damping, u, ut = a["omega2"], a["damping"], a["u"], a["ut"]
+    qs_b, fb0, kb0 = a["qs_b"], a["fb0"], a["kb0"]
+    cage_rate, cos_base, sin_base = a["cage_rate"], a["cos_base"], a["sin_base"]
+    wo, wc, wr, wa, wp = a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"]
+    geom, hand, preload, kp = a["geom"], a["hand"], a["preload"], a["kp"]
+    mesh_hz, mesh_shape, k_mean, static_mesh = a["mesh_hz"], a["mesh_shape"], a["k_mean"], a["static_mesh"]
+    m, r = u.shape
+    nb, z = 4, len(cos_base)
+    nonlinear_terms, ball_kinematics, mesh_at = newmark._nonlinear_terms, newmark._ball_kinematics, newmark.mesh_stiffness_at
+
+    @njit(cache=False)
+    def rhs(t, x):
+        eta = x[:m]
+        deta = x[m:]
+        y = ut @ eta
+        cpsi = np.empty((nb, z))
+        spsi = np.empty((nb, z))
+        wav = np.zeros((nb, 5, z))
+        ball_kinematics(t, cage_rate, cos_base, sin_base, wo, wc, wr, wa, wp, cpsi, spsi, wav)
+        kv = k_mean * mesh_at(t, mesh_hz, mesh_shape)
+        h = np.empty(r)
+        nonlinear_terms(y, kv, True, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, preload, kp, static_mesh,
+                        h, np.zeros((nb, 5, 5)), False, np.zeros((nb, 5)), np.empty(5), np.empty(5),
+                        np.empty((5, 5)))
+        out = np.empty(2 * m)
+        out[:m] = deta
+        out[m:] = -damping * deta - omega2 * eta - u @ h
+        return out
+
+    return rhs
+
+
+def solve_ivp_comparison(duration_s: float = 0.05) -> dict:
+    """The same ODE by LSODA and by the Newmark kernel: wall times and agreement of B1 x."""
+    from scipy.integrate import solve_ivp
+
+    recipe, a = _ivp_model(duration_s)
+    rhs = _make_rhs(a)
+    m, r = a["u"].shape
+    x0 = np.zeros(2 * m)
+    rhs(0.0, x0)  # compile
+    t_eval = a["dt"] * np.arange(1, int(round(duration_s / a["dt"])) + 1)
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), x0, method="LSODA", t_eval=t_eval, rtol=1e-6, atol=1e-14)
+    wall_ivp = time.perf_counter() - t0
+    y_ivp = (a["ut"] @ sol.y[:m])[0]
+    # the kernel on the same model, recording every internal step
+    state = sim._State(m, r, 1, sim.N_RECORD)
+    sim._initial_acceleration(a, state)
+    out = np.zeros((len(t_eval), sim.N_RECORD))
+    args = dict(a, taps=np.ones(1), steps_per_sample=1)
+    t0 = time.perf_counter()
+    sim._kernel_call(args, state, len(t_eval), 0, out, first_out_step=1)
+    wall_nm = time.perf_counter() - t0
+    y_nm = out[:, 0] - a["qs_xyz"][0, 0]
+    # compare in the output band (the same zero-phase low-pass on both): above it
+    # plain Newmark, without the prewarping simulate() uses, shifts the resonances
+    from scipy.signal import butter, sosfiltfilt
+
+    sos = butter(6, sim.band_limit_hz(recipe), fs=1.0 / a["dt"], output="sos")
+    lp_ivp, lp_nm = sosfiltfilt(sos, y_ivp), sosfiltfilt(sos, y_nm)
+    scale = np.abs(lp_ivp - lp_ivp.mean()).max()
+    return {"simulated_s": duration_s, "lsoda_wall_s": wall_ivp, "lsoda_rhs_evaluations": int(sol.nfev),
+            "newmark_wall_s": wall_nm, "speed_ratio": wall_ivp / wall_nm,
+            "band_limit_hz": sim.band_limit_hz(recipe),
+            "max_difference_relative": float(np.abs(lp_ivp - lp_nm).max() / scale)}
+
+
+def main(quick: bool = False) -> dict:
+    duration = 2.0 if quick else 10.0
+    results = {
+        "healthy": kernel_speed({}, duration),
+        "inner_l9": kernel_speed({"fault.type": "inner", "fault.order": 9}, duration),
+        "healthy_exact_newton": kernel_speed({}, duration / 5, reuse_tangent=False, repeat=1),
+        "simulate_end_to_end": simulate_speed({}, duration),
+        "solve_ivp": solve_ivp_comparison(0.02 if quick else 0.05),
+        "compile_s": compile_time(),
+    }
+    h = results["healthy"]
+    print(f"unity.toml, default accuracy ({h['internal_rate_hz'] / 1e3:.0f} kHz internal, {h['modes']} modes), one core")
+    print(f"{'run':<22} {'real-time factor':>16} {'us/step':>8} {'Newton it/step':>15} {'factor./step':>13} {'vs target 10':>12}")
+    for name in ("healthy", "inner_l9", "healthy_exact_newton"):
+        r = results[name]
+        print(f"{name:<22} {r['real_time_factor']:16.1f} {r['us_per_step']:8.2f} {r['newton_iterations_per_step']:15.2f} "
+              f"{r['factorisations_per_step']:13.3f} {r['real_time_factor'] / TARGET_RTF:11.2f}x")
+    e = results["simulate_end_to_end"]
+    print(f"faultgen.simulate end to end: real-time factor {e['real_time_factor']:.1f} "
+          f"(integrator {100 * e['integrator_share']:.0f} % of the wall time)")
+    print(f"tangent reuse vs exact Newton: {h['real_time_factor'] / results['healthy_exact_newton']['real_time_factor']:.2f}x")
+    s = results["solve_ivp"]
+    print(f"solve_ivp LSODA on the same ODE ({s['simulated_s']} s): {s['lsoda_wall_s']:.2f} s, "
+          f"{s['lsoda_rhs_evaluations']} RHS evaluations; Newmark {s['newmark_wall_s']:.4f} s -> "
+          f"Newmark is {s['speed_ratio']:.0f}x faster; B1 x below {s['band_limit_hz']:.0f} Hz agrees to {100 * s['max_difference_relative']:.2f} % of its range")
+    print(f"numba compile time of a fresh process: {results['compile_s']:.1f} s (cached on disk afterwards)")
+    return results
+
+
+if __name__ == "__main__":
+    res = main(quick="--quick" in sys.argv)
+    if "--json" in sys.argv:
+        print(json.dumps(res, indent=2))
