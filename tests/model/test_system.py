@@ -1,0 +1,108 @@
+"""The assembled gear–bearing system against independent references.
+
+Numbers: PHYSICS.md §5.2–5.3 (mesh loads, static deflection Fn/k̄, rigid-body
+mode), the paper's Table 2 for modes 2–5 (10 %), equilibrium of the applied
+loads (statics), the symmetric bearing pair under preload (§3.6).
+"""
+
+import numpy as np
+import pytest
+
+from faultgen.model import gear
+from faultgen.model.system import assemble, build_system, natural_modes, simulation_basis, static_equilibrium
+from faultgen.recipe import load_recipe
+
+PAPER = "recipes/paper.toml"
+UNITY = "recipes/unity.toml"
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return build_system(load_recipe(PAPER))
+
+
+def test_matrices_are_symmetric_and_mass_is_positive_definite(paper):
+    assert np.allclose(paper.mass, paper.mass.T)
+    assert np.allclose(paper.stiffness, paper.stiffness.T)
+    assert np.all(np.linalg.eigvalsh(paper.mass) > 0)
+    k0 = paper.linearised_stiffness()
+    assert np.allclose(k0, k0.T, rtol=1e-10, atol=1e-6 * np.abs(k0).max())
+
+
+def test_static_equilibrium_balances_the_applied_loads(paper):
+    """Σ bearing forces = −Σ mesh forces on the shafts (forces of the balls on the inner rings)."""
+    fb = paper.static.bearing_force
+    # the applied torques have no net force; the mesh forces on pinion and gear cancel:
+    # so the bearing forces of the whole train sum to zero in x, y, z
+    assert np.allclose(fb[:, :3].sum(axis=0), 0.0, atol=1e-6 * np.abs(fb).max())
+    # per shaft: the bearings carry the mesh force Fn n (PHYSICS.md §5.2-5.3)
+    pair = paper.gear_pair
+    loads = gear.mesh_loads(pair, 300.0)
+    k_mesh = paper.mesh_stiffness_n_m * paper.static.mesh_deflection_m  # the mesh force, N
+    v = gear.structure_vector(pair)
+    f_pinion = -k_mesh * v[:3]
+    assert np.allclose(fb[0, :3] + fb[1, :3], -f_pinion, rtol=1e-6, atol=1e-6)
+    # axial: the input bearings take the mesh thrust Fa = Fn sin(beta_b)
+    assert abs(fb[0, 2] + fb[1, 2]) == pytest.approx(loads["axial_force_n"], rel=2e-3)
+
+
+def test_static_mesh_deflection_is_fn_over_k(paper):
+    """Vᵀ q_s = Fn / k̄ (9.47 µm for 26/157 at 300 N m): the torque passes through the mesh."""
+    fn = gear.mesh_loads(paper.gear_pair, 300.0)["normal_force_n"]
+    assert paper.static.mesh_deflection_m == pytest.approx(fn / paper.mesh_stiffness_n_m, rel=1e-6)
+    assert paper.static.mesh_deflection_m == pytest.approx(9.47e-6, rel=2e-3)
+
+
+def test_preloaded_pairs_give_no_net_force_without_load():
+    system = build_system(load_recipe(UNITY, {"operating.input_torque_nm": 0.0}))
+    fb = system.static.bearing_force
+    for pair in ((0, 1), (2, 3)):
+        assert np.allclose(fb[pair[0], :3] + fb[pair[1], :3], 0.0, atol=1e-6)
+        # back-to-back: each bearing pushes with the preload force Fa0 = 214.7 N (PHYSICS.md §3.6)
+        assert abs(fb[pair[0], 2]) == pytest.approx(214.7, rel=0.02)
+
+
+def test_rigid_body_mode_is_the_torsion_of_the_gear_train(paper):
+    modes = natural_modes(paper)
+    assert modes.frequencies_hz[0] == 0.0
+    phi = modes.shapes[:, 0]
+    # V^T phi_rb = 0 and its shape: theta1 / theta2 = -rb2 / rb1
+    assert abs(paper.mesh_vector @ phi) < 1e-9 * np.abs(phi).max() * np.abs(paper.mesh_vector).max()
+    th1 = phi[6 * paper.pinion_node + 5]
+    th2 = phi[6 * paper.gear_node + 5]
+    rb1, rb2 = paper.gear_pair.base_radius_m
+    assert th2 / th1 == pytest.approx(-rb1 / rb2, rel=1e-6)
+    assert modes.frequencies_hz[1] > 10.0  # a single rigid-body mode
+
+
+def test_modes_2_to_5_within_ten_percent_of_table_2(paper):
+    f = natural_modes(paper).frequencies_hz
+    for got, want in zip(f[1:5], (89.0, 99.5, 171.0, 180.0)):
+        assert got == pytest.approx(want, rel=0.10)
+
+
+def test_modal_basis_is_orthonormal_and_diagonalises_the_stiffness(paper):
+    basis = simulation_basis(paper, 10000.0, True)
+    phi = basis.shapes
+    assert np.allclose(phi.T @ paper.mass @ phi, np.eye(phi.shape[1]), atol=1e-8)
+    k = phi.T @ paper.linearised_stiffness() @ phi
+    w2 = basis.omega_rad_s ** 2
+    assert np.allclose(k, np.diag(w2), atol=1e-6 * w2.max())
+    assert basis.is_correction.sum() == 21  # 20 bearing DOFs + the mesh coordinate
+    assert np.all(basis.frequencies_hz[basis.is_correction] > 10000.0)
+
+
+def test_mesh_energy_fraction_is_a_fraction(paper):
+    m = natural_modes(paper)
+    assert np.all((m.mesh_energy_fraction >= 0) & (m.mesh_energy_fraction <= 1 + 1e-9))
+    # the gear-mesh mode: the first mode storing more than 10 % of its energy in the mesh
+    assert (m.mesh_energy_fraction > 0.1).any()
+
+
+def test_static_solve_without_preload_converges():
+    recipe = load_recipe(UNITY, {"bearing.preload_m": 0.0})
+    system = assemble(recipe)
+    static = static_equilibrium(system)
+    fn = gear.mesh_loads(system.gear_pair, 300.0)["normal_force_n"]
+    assert static.mesh_deflection_m == pytest.approx(fn / system.mesh_stiffness_n_m, rel=1e-6)
+    assert np.all(np.isfinite(static.displacement_m))
