@@ -94,16 +94,18 @@ def compile_time() -> float:
 
 # --------------------------------------------------------------------------- solve_ivp comparison
 def _ivp_model(duration_s: float):
+    """The modal ODE (modes to 4 kHz, no static correction): plain for LSODA, prewarped for Newmark."""
     recipe = load_recipe(UNITY, {"simulation.duration_s": duration_s, "simulation.settle_s": 0.0,
-                                 "simulation.static_correction": False})
+                                 "simulation.static_correction": False, "simulation.mode_cutoff_hz": 4000.0})
     system, recipe = sim._resolve(recipe, None)
+    newmark_args = sim.prepare(system, recipe)
     prewarp = sim.PREWARP
     sim.PREWARP = False  # the continuous equations of motion
     try:
-        args = sim.prepare(system, recipe)
+        ode_args = sim.prepare(system, recipe)
     finally:
         sim.PREWARP = prewarp
-    return recipe, args
+    return recipe, ode_args, newmark_args
 
 
 def _make_rhs(a):
@@ -145,7 +147,7 @@ def solve_ivp_comparison(duration_s: float = 0.05) -> dict:
     """The same ODE by LSODA and by the Newmark kernel: wall times and agreement of B1 x."""
     from scipy.integrate import solve_ivp
 
-    recipe, a = _ivp_model(duration_s)
+    recipe, a, a_nm = _ivp_model(duration_s)
     rhs = _make_rhs(a)
     m, r = a["u"].shape
     x0 = np.zeros(2 * m)
@@ -157,23 +159,22 @@ def solve_ivp_comparison(duration_s: float = 0.05) -> dict:
     y_ivp = (a["ut"] @ sol.y[:m])[0]
     # the kernel on the same model, recording every internal step
     state = sim._State(m, r, 1, sim.N_RECORD)
-    sim._initial_acceleration(a, state)
+    sim._initial_acceleration(a_nm, state)
     out = np.zeros((len(t_eval), sim.N_RECORD))
-    args = dict(a, taps=np.ones(1), steps_per_sample=1)
+    args = dict(a_nm, taps=np.ones(1), steps_per_sample=1)
     t0 = time.perf_counter()
     sim._kernel_call(args, state, len(t_eval), 0, out, first_out_step=1)
     wall_nm = time.perf_counter() - t0
     y_nm = out[:, 0] - a["qs_xyz"][0, 0]
-    # compare in the output band (the same zero-phase low-pass on both): above it
-    # plain Newmark, without the prewarping simulate() uses, shifts the resonances
+    # compare in the output band (the same zero-phase low-pass on both)
     from scipy.signal import butter, sosfiltfilt
 
-    sos = butter(6, sim.band_limit_hz(recipe), fs=1.0 / a["dt"], output="sos")
+    sos = butter(6, 2000.0, fs=1.0 / a["dt"], output="sos")
     lp_ivp, lp_nm = sosfiltfilt(sos, y_ivp), sosfiltfilt(sos, y_nm)
     scale = np.abs(lp_ivp - lp_ivp.mean()).max()
     return {"simulated_s": duration_s, "lsoda_wall_s": wall_ivp, "lsoda_rhs_evaluations": int(sol.nfev),
             "newmark_wall_s": wall_nm, "speed_ratio": wall_ivp / wall_nm,
-            "band_limit_hz": sim.band_limit_hz(recipe),
+            "band_limit_hz": 2000.0, "internal_rate_hz": 1.0 / a["dt"], "modes": m,
             "max_difference_relative": float(np.abs(lp_ivp - lp_nm).max() / scale)}
 
 
@@ -199,7 +200,8 @@ def main(quick: bool = False) -> dict:
           f"(integrator {100 * e['integrator_share']:.0f} % of the wall time)")
     print(f"tangent reuse vs exact Newton: {h['real_time_factor'] / results['healthy_exact_newton']['real_time_factor']:.2f}x")
     s = results["solve_ivp"]
-    print(f"solve_ivp LSODA on the same ODE ({s['simulated_s']} s): {s['lsoda_wall_s']:.2f} s, "
+    print(f"solve_ivp LSODA on the same ODE ({s['modes']} modes to 4 kHz, {s['simulated_s']} s; prewarped "
+          f"Newmark at {s['internal_rate_hz'] / 1e3:.0f} kHz): {s['lsoda_wall_s']:.2f} s, "
           f"{s['lsoda_rhs_evaluations']} RHS evaluations; Newmark {s['newmark_wall_s']:.4f} s -> "
           f"Newmark is {s['speed_ratio']:.0f}x faster; B1 x below {s['band_limit_hz']:.0f} Hz agrees to {100 * s['max_difference_relative']:.2f} % of its range")
     print(f"numba compile time of a fresh process: {results['compile_s']:.1f} s (cached on disk afterwards)")

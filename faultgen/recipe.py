@@ -88,6 +88,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                     doc="fraction of the solid-disk mass and inertia of the pinion body"),
         "gear_body_fraction": Key("float", 1.0, "a number in (0, 1]", _fraction,
                                   doc="fraction of the solid-disk mass and inertia of the wheel body"),
+        **{f"{wheel}_{q}": Key("float_or_str", "auto", "a number > 0 or \"auto\" (from the body fraction)",
+                                _positive, choices=("auto",),
+                                doc=f"explicit {q.replace('_', ' ')} of the {wheel} body (all three or none)")
+           for wheel in ("pinion", "gear")
+           for q in ("mass_kg", "polar_inertia_kg_m2", "diametral_inertia_kg_m2")},
         "helix_hand": Key("int", 1, "1 or -1", lambda x: x in (1, -1), doc="sign of the mesh thrust on the gear"),
         "centre_line_angle_deg": Key("float", 0.0, "a number in [-180, 180]", lambda x: -180 <= x <= 180,
                                      doc="direction of the gear centre seen from the pinion, deg"),
@@ -398,6 +403,15 @@ def _check_relations(r: dict) -> None:
         z = r["shafts"][key]
         if not 0 <= z <= length:
             raise _err(f"shafts.{key}", z, f"a position in [0, {length}] (shafts.length_m)")
+    for wheel in ("pinion", "gear"):
+        keys = [f"{wheel}_{q}" for q in ("mass_kg", "polar_inertia_kg_m2", "diametral_inertia_kg_m2")]
+        given = [r["gear"][k] != "auto" for k in keys]
+        if any(given) and not all(given):
+            missing = [k for k, g in zip(keys, given) if not g][0]
+            raise _err(f"gear.{missing}", "auto", f"a number > 0: give all of {', '.join(keys)} or none")
+        if all(given) and r["gear"][keys[1]] > 2 * r["gear"][keys[2]] * (1 + 1e-9):
+            raise _err(f"gear.{keys[1]}", r["gear"][keys[1]],
+                       f"at most 2 x gear.{keys[2]} (a rigid body has Ip <= 2 Id)")
     b = r["bearing"]
     half = b["ball_diameter_m"] / 2
     for key in ("inner_groove_radius_m", "outer_groove_radius_m"):

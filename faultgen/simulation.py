@@ -12,11 +12,13 @@ Band limit: see :func:`band_limit_hz` — 2 kHz at the default settings
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from typing import Any, Mapping
 
 import numpy as np
+import scipy.ndimage
 import scipy.signal
 
 from . import __version__
@@ -285,7 +287,9 @@ def anti_alias_filter(steps_per_sample: int) -> np.ndarray:
         return np.ones(1)
     numtaps, beta = scipy.signal.kaiserord(80.0, 0.4 / k)  # transition 0.4..0.6 fs_out, Nyquist units
     half = -(-(numtaps - 1) // 2)
-    return scipy.signal.firwin(2 * half + 1, 1.0 / k, window=("kaiser", beta))
+    taps = scipy.signal.firwin(2 * half + 1, 1.0 / k, window=("kaiser", beta))
+    taps[np.abs(taps) < 1e-12 * np.abs(taps).max()] = 0.0  # the sinc's zeros (half-band for k = 2): skipped
+    return taps
 
 
 def _cosine_fit(theta: np.ndarray, target: np.ndarray, half_length: int) -> np.ndarray:
@@ -299,6 +303,7 @@ def _cosine_fit(theta: np.ndarray, target: np.ndarray, half_length: int) -> np.n
 ACCELERATION_FILTER_HALF = 16
 
 
+@functools.lru_cache(maxsize=16)
 def acceleration_filters(steps_per_sample: int, fs_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """Output-rate FIRs that complete the acceleration channels (least squares to 0.45 fs).
 
@@ -352,7 +357,7 @@ def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tu
     state = _State(m, r, len(taps), N_RECORD)
     state.ring[:] = _initial_record(args)
     _initial_acceleration(args, state)
-    record = np.full((n_rec, N_RECORD), np.nan)
+    record = np.empty((n_rec, N_RECORD))
     n_before = -(-(1 - first) // k) if first < 1 else 0  # output rows that fall before the first step
     record[:n_before] = _initial_record(args)  # the static state, as the filter would give it
     step = 0
@@ -374,8 +379,9 @@ def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tu
     result = record[pad:pad + n_out, :4 * newmark.N_OUT].copy()
     acc = record[:, _ACC_COLUMNS]
     massless = record[:, 4 * newmark.N_OUT:]
-    result[:, _ACC_COLUMNS] = (scipy.signal.convolve(acc, correct[:, None], mode="valid")
-                               + scipy.signal.convolve(massless, second[:, None], mode="valid"))
+    keep = slice(pad, pad + n_out)  # the filters are symmetric, 2 pad + 1 taps: centred, edges dropped
+    result[:, _ACC_COLUMNS] = (scipy.ndimage.convolve1d(acc, correct, axis=0)[keep]
+                               + scipy.ndimage.convolve1d(massless, second, axis=0)[keep])
     stats = state.stats
     info = {
         "internal_steps": int(total), "time_step_s": dt, "wall_time_s": wall,

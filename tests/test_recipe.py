@@ -102,3 +102,21 @@ def test_override_of_unknown_key_is_refused():
         load_recipe("recipes/unity.toml", ["operating.speed_hz=20"])
     with pytest.raises(InputError, match="section.key=value"):
         load_recipe("recipes/unity.toml", ["fault"])
+
+
+def test_explicit_wheel_body_properties():
+    from faultgen.model.disk import solid_disk_inertia
+    from faultgen.model.system import assemble
+
+    base = load_recipe("recipes/unity.toml")
+    m, ip, id_ = solid_disk_inertia(base["gear.teeth"][1] * 4e-3 / 2 / math.cos(math.radians(32.1467)), 0.04)
+    explicit = base.with_overrides({"gear.gear_mass_kg": 2 * m, "gear.gear_polar_inertia_kg_m2": 2 * ip,
+                                    "gear.gear_diametral_inertia_kg_m2": 2 * id_})
+    a, b = assemble(base), assemble(explicit)
+    node = a.gear_node
+    assert b.mass[6 * node, 6 * node] - a.mass[6 * node, 6 * node] == pytest.approx(m, rel=1e-3)
+    with pytest.raises(InputError, match="give all of"):
+        base.with_overrides({"gear.gear_mass_kg": 3.0})
+    with pytest.raises(InputError, match="Ip <= 2 Id"):
+        base.with_overrides({"gear.gear_mass_kg": 3.0, "gear.gear_polar_inertia_kg_m2": 1.0,
+                             "gear.gear_diametral_inertia_kg_m2": 0.1})

@@ -218,10 +218,13 @@ def assemble(recipe: Recipe) -> System:
 
     pinion_node = node_of(0, s["gear_position_m"])
     gear_node = node_of(1, s["gear_position_m"])
-    for node, radius, fraction in ((pinion_node, pair.pitch_radius_m[0], g["pinion_body_fraction"]),
-                                   (gear_node, pair.pitch_radius_m[1], g["gear_body_fraction"])):
-        m_d, ip, id_ = disk.solid_disk_inertia(radius, g["face_width_m"], s["density_kg_m3"],
-                                               body_fraction=fraction)
+    for wheel, node, radius in (("pinion", pinion_node, pair.pitch_radius_m[0]),
+                                ("gear", gear_node, pair.pitch_radius_m[1])):
+        if g[f"{wheel}_mass_kg"] != "auto":  # explicit body properties
+            m_d, ip, id_ = (g[f"{wheel}_{q}"] for q in ("mass_kg", "polar_inertia_kg_m2", "diametral_inertia_kg_m2"))
+        else:  # a solid disk of the pitch radius, scaled by the body fraction
+            m_d, ip, id_ = disk.solid_disk_inertia(radius, g["face_width_m"], s["density_kg_m3"],
+                                                   body_fraction=g[f"{wheel}_body_fraction"])
         sl = slice(6 * node, 6 * node + 6)
         mass[sl, sl] += disk.rigid_disk_matrix(m_d, ip, id_)
 

@@ -357,11 +357,14 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, pm, y_sc
                 for c in range(ncol):
                     rec[c] = 0.0
                 for j in range(ntaps):
+                    tj = taps[j]
+                    if tj == 0.0:  # half-band filters (2 steps per sample) have every other tap zero
+                        continue
                     idx = pos - j
                     if idx < 0:
                         idx += ntaps
                     for c in range(ncol):
-                        rec[c] += taps[j] * ring[idx, c]
+                        rec[c] += tj * ring[idx, c]
                 for c in range(ncol):
                     out[i_out, c] = rec[c]
     return OK, step0 + n_steps, 0.0
