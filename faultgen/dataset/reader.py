@@ -1,0 +1,334 @@
+"""Reading datasets: consolidation of the parts, :func:`load_dataset`, :func:`inspect_dataset`."""
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from . import writer as w
+from .sampler import param_column
+
+__all__ = ["Dataset", "load_dataset", "inspect_dataset", "consolidate"]
+
+
+# --------------------------------------------------------------------------- consolidation
+def _counts(scen) -> dict:
+    import pyarrow.compute as pc
+
+    def tally(col, where=None):
+        arr = scen.column(col)
+        if where is not None:
+            arr = pc.filter(arr, where)
+        vals = arr.to_pylist()
+        return {str(k): v for k, v in sorted(Counter(vals).items(), key=lambda kv: (str(type(kv[0])), kv[0]))}
+
+    ok = pc.equal(scen.column("status"), "ok")
+    return {
+        "scenarios": scen.num_rows,
+        "ok": int(pc.sum(ok).as_py() or 0),
+        "failed": scen.num_rows - int(pc.sum(ok).as_py() or 0),
+        "fault_type": tally("fault_type"),
+        "fault_type_ok": tally("fault_type", ok),
+        "fault_bearing": tally("fault_bearing"),
+        "fault_order": tally("fault_order"),
+        "input_speed_hz": tally("input_speed_hz") if len(set(scen.column("input_speed_hz").to_pylist())) <= 50
+        else {"distinct": len(set(scen.column("input_speed_hz").to_pylist()))},
+        "snr_db": tally("snr_db"),
+    }
+
+
+def _uniform(values):
+    values = set(values)
+    return values.pop() if len(values) == 1 else None
+
+
+def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_keys, generation: dict,
+                channels) -> dict:
+    """Merge the chunk parts into the final files (idempotent; dataset.json last).
+
+    Returns the dataset description (the content of ``dataset.json``).
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from .. import __version__
+    from ..signals import channel_names
+    from .datacard import render_datacard
+    from .runner import feature_config_doc
+
+    n = len(pairs)
+    chunks = plan_doc["chunks"]
+    missing = [k for k in range(len(chunks)) if not dd.chunk_scenarios(k).exists()]
+    if missing:
+        raise RuntimeError(f"consolidate: chunks {missing[:5]} of {dd.root} are not written")
+    scen = w.read_tables(dd.chunk_scenarios(k) for k in range(len(chunks)))
+    ids = scen.column("scenario_id").to_numpy()
+    if len(ids) != n or not np.array_equal(ids, np.arange(n)):
+        raise RuntimeError(f"consolidate: {dd.root} holds {len(ids)} scenario rows for {n} scenarios")
+    ok_ids = scen.filter(pa.compute.equal(scen.column("status"), "ok")).column("scenario_id").to_numpy()
+    feats = w.read_tables(p for p in (dd.chunk_features(k) for k in range(len(chunks))) if p.exists())
+    if feats is None:
+        feats = pa.Table.from_arrays([pa.array([], pa.int64())] + [pa.array([], f.type) for f in w.label_schema()],
+                                     schema=pa.schema([pa.field("scenario_id", pa.int64())] + w.label_schema()))
+    if not np.array_equal(feats.column("scenario_id").to_numpy(), ok_ids):
+        raise RuntimeError("consolidate: the features rows do not match the finished scenarios")
+    dd.remove_stale_signals(range(len(chunks)))
+    signal_parts = sorted(dd.signals.glob("part-*.parquet")) if dd.signals.is_dir() else []
+    n_signal_rows = sum(pq.read_metadata(p).num_rows for p in signal_parts)
+    if n_signal_rows != len(ok_ids):
+        raise RuntimeError(f"consolidate: {n_signal_rows} signal rows for {len(ok_ids)} finished scenarios")
+    w.write_parquet_atomic(scen, dd.root / "scenarios.parquet")
+    w.write_parquet_atomic(feats, dd.root / "features.parquet")
+    recipes = [r for _, r in pairs]
+    fs = _uniform(r["simulation.fs_hz"] for r in recipes)
+    duration = _uniform(r["simulation.duration_s"] for r in recipes)
+    names = list(channels) if channels else channel_names()
+    feature_names = [c for c in feats.column_names if c != "scenario_id" and c not in w.LABEL_COLUMNS]
+    info = {
+        "schema_version": w.DATASET_SCHEMA_VERSION,
+        "faultgen_version": __version__,
+        "created": plan_doc.get("created"),
+        "completed": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "recipe_fingerprint": plan_doc["recipe_fingerprint"],
+        "plan_hash": plan_doc["plan_hash"],
+        "recipe": recipe.to_dict(),
+        "sampling": recipe.to_dict()["sampling"],
+        "fs_hz": fs,
+        "duration_s": duration,
+        "settle_s": _uniform(r["simulation.settle_s"] for r in recipes),
+        "n_samples": None if fs is None or duration is None else int(round(fs * duration)),
+        "band_limit_hz": None if fs is None else 0.4 * fs,
+        "teeth": _uniform(tuple(r["gear.teeth"]) for r in recipes),
+        "systems": len({r.system_fingerprint() for r in recipes}),
+        "channels": w.channel_units(names),
+        "label_columns": list(w.LABEL_COLUMNS),
+        "parameter_columns": [param_column(k) for k in param_keys],
+        "n_features": len(feature_names),
+        "feature_config": feature_config_doc(),
+        "counts": _counts(scen),
+        "signals": {"parts": len(signal_parts), "rows": n_signal_rows},
+        "chunks": len(chunks),
+        "chunk_size": plan_doc["chunk_size"],
+        "generation": generation,
+    }
+    info["size_bytes"] = w.disk_size_bytes(dd.root) - (w.disk_size_bytes(dd.parts) if dd.parts.exists() else 0)
+    w.atomic_write_text(dd.root / "README.md", render_datacard(info, scen))
+    w.atomic_write_text(dd.info_path, json.dumps(w.json_safe(info), indent=1, default=w.json_default) + "\n")
+    dd.finish()
+    return info
+
+
+# --------------------------------------------------------------------------- loading
+@dataclass
+class Dataset:
+    """A dataset on disk.
+
+    Attributes
+    ----------
+    path : Path
+        The dataset directory.
+    info : dict
+        ``dataset.json`` (``inf`` restored).
+    scenarios : pandas.DataFrame
+        ``scenarios.parquet``: every scenario, with ``status`` and ``error``.
+    features : pandas.DataFrame
+        ``features.parquet``: one row per finished scenario.
+    signals : pyarrow.dataset.Dataset
+        The signals parts, lazy (``ds.signals.to_table(filter=..., columns=[...])``).
+    """
+
+    path: Path
+    info: dict
+    scenarios: Any
+    features: Any
+    signals: Any
+    _base: Any = field(default=None, repr=False)
+
+    @property
+    def fs_hz(self):
+        return self.info.get("fs_hz")
+
+    @property
+    def channels(self) -> list[str]:
+        return [c["name"] for c in self.info.get("channels", [])]
+
+    def base_recipe(self):
+        """The dataset recipe without its sampling space."""
+        if self._base is None:
+            from ..recipe import recipe_from_dict
+
+            raw = json.loads(json.dumps(self.info["recipe"]))
+            raw["sampling"]["space"] = {}
+            self._base = recipe_from_dict(w.json_restore(raw))
+        return self._base
+
+    def scenario_overrides(self, scenario_id: int) -> dict:
+        """The recipe overrides of one scenario (sampled parameters and seed)."""
+        rows = self.scenarios[self.scenarios["scenario_id"] == scenario_id]
+        if rows.empty:
+            raise InputError(f"dataset {self.path}: no scenario {scenario_id}")
+        row = rows.iloc[0]
+        from ..recipe import SCHEMA
+
+        overrides = {}
+        for col in self.info.get("parameter_columns", []):
+            key = col.removeprefix("param__").replace("__", ".", 1)
+            value = row[col]
+            if value is None or (isinstance(value, float) and math.isnan(value)):
+                continue
+            section, _, name = key.partition(".")
+            kind = SCHEMA[section][name].kind
+            if kind == "float_or_str":
+                try:
+                    value = float(value)
+                except ValueError:
+                    pass
+            elif kind in ("int_pair", "float_pair"):
+                value = list(np.asarray(value).tolist())
+            elif isinstance(value, np.generic):
+                value = value.item()
+            overrides[key] = value
+        overrides["simulation.seed"] = int(row["seed"])
+        return overrides
+
+    def scenario_recipe(self, scenario_id: int):
+        """The full recipe of one scenario (re-simulate it with ``faultgen.simulate``)."""
+        return self.base_recipe().with_overrides(self.scenario_overrides(scenario_id))
+
+    def scenario_signals(self, scenario_id: int):
+        """One scenario's signals as a :class:`faultgen.Signals` (metadata rebuilt from its recipe)."""
+        import pyarrow.dataset as pads
+
+        from .. import __version__
+        from ..model import kinematics
+        from ..signals import SCHEMA_VERSION, Signals
+        from ..simulation import scenario_labels
+
+        table = self.signals.to_table(filter=pads.field("scenario_id") == int(scenario_id))
+        if table.num_rows == 0:
+            raise InputError(f"dataset {self.path}: no signals for scenario {scenario_id} "
+                             f"(status {self._status(scenario_id)})")
+        names = [c for c in self.channels if c in table.column_names]
+        channels = {n: table.column(n)[0].values.to_numpy(zero_copy_only=False) for n in names}
+        recipe = self.scenario_recipe(scenario_id)
+        meta = {"recipe": recipe.to_dict(), "scenario": scenario_labels(recipe),
+                "machine": kinematics.machine_frequencies(recipe), "fault_lines": kinematics.fault_lines(recipe),
+                "faultgen_version": __version__, "schema_version": SCHEMA_VERSION,
+                "dataset": str(self.path), "scenario_id": int(scenario_id)}
+        return Signals(channels=channels, fs_hz=float(table.column("fs_hz")[0].as_py()), metadata=meta)
+
+    def _status(self, scenario_id):
+        rows = self.scenarios[self.scenarios["scenario_id"] == scenario_id]
+        return rows.iloc[0]["status"] if len(rows) else "unknown"
+
+
+def _open(path) -> "w.DatasetDir":
+    dd = w.DatasetDir(path)
+    if not dd.root.is_dir():
+        raise InputError(f"{path}: no such dataset directory")
+    if not dd.is_complete():
+        if dd.plan_path.exists():
+            raise InputError(f"{path}: the dataset is incomplete ({len(dd.done_chunks())} of "
+                             f"{len(dd.read_plan()['chunks'])} chunks); finish it with faultgen generate "
+                             f"RECIPE --out {path} --resume")
+        raise InputError(f"{path}: not a faultgen dataset (no dataset.json)")
+    return dd
+
+
+def load_dataset(path) -> Dataset:
+    """Open a dataset: ``.scenarios`` and ``.features`` (pandas), ``.signals`` (lazy pyarrow dataset).
+
+    Examples
+    --------
+    >>> ds = faultgen.load_dataset("data/quick")                      # doctest: +SKIP
+    >>> ds.features.groupby("fault_type").size()                      # doctest: +SKIP
+    >>> sig = ds.scenario_signals(3)          # a faultgen.Signals     # doctest: +SKIP
+    """
+    import pandas as pd
+    import pyarrow.dataset as pads
+
+    dd = _open(path)
+    info = dd.read_info()
+    scen = pd.read_parquet(dd.root / "scenarios.parquet")
+    feats = pd.read_parquet(dd.root / "features.parquet")
+    parts = sorted(str(p) for p in dd.signals.glob("part-*.parquet")) if dd.signals.is_dir() else []
+    signals = pads.dataset(parts, format="parquet") if parts else pads.dataset([], format="parquet",
+                                                                                  schema=_empty_signal_schema(info))
+    return Dataset(path=dd.root, info=info, scenarios=scen, features=feats, signals=signals)
+
+
+def _empty_signal_schema(info):
+    import pyarrow as pa
+
+    fields = [pa.field("scenario_id", pa.int64())] + w.label_schema() + [pa.field("fs_hz", pa.float64())]
+    fields += [pa.field(c["name"], pa.list_(pa.float32())) for c in info.get("channels", [])]
+    return pa.schema(fields)
+
+
+def _fmt_counts(d: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in d.items())
+
+
+def inspect_dataset(path) -> dict:
+    """Summary of a dataset: counts per label, failures, size on disk, fs, duration.
+
+    Returns a dict with ``report`` (text) and the numbers; an interrupted run
+    is reported with its progress.
+    """
+    import pandas as pd
+
+    dd = w.DatasetDir(path)
+    if not dd.root.is_dir():
+        raise InputError(f"inspect: {path}: no such dataset directory")
+    if not dd.is_complete():
+        plan = dd.read_plan()
+        if plan is None:
+            raise InputError(f"inspect: {path}: not a faultgen dataset (no dataset.json)")
+        done = len(dd.done_chunks())
+        report = (f"{path}: incomplete dataset, {done} of {len(plan['chunks'])} chunks written "
+                  f"({plan['scenarios']} scenarios planned); finish it with "
+                  f"faultgen generate RECIPE --out {path} --resume")
+        return {"report": report, "complete": False, "chunks_done": done, "chunks": len(plan["chunks"]),
+                "scenarios": plan["scenarios"]}
+    info = dd.read_info()
+    scen = pd.read_parquet(dd.root / "scenarios.parquet")
+    counts = info["counts"]
+    failed = scen[scen["status"] != "ok"]
+    errors = Counter(failed["error"].fillna("?").map(lambda e: e[:120]))
+    size = w.disk_size_bytes(dd.root)
+    ok = scen[scen["status"] == "ok"]
+    cross = pd.crosstab(ok["fault_type"], ok["fault_order"]) if len(ok) else None
+    speeds = sorted(scen["input_speed_hz"].unique())
+    lines = [
+        f"{path}: faultgen dataset (schema {info['schema_version']}, faultgen {info['faultgen_version']}, "
+        f"created {info.get('created')})",
+        f"scenarios: {counts['scenarios']} ({counts['ok']} ok, {counts['failed']} failed); "
+        f"{info['n_features']} features; {len(info['channels'])} channels",
+        f"signals: fs {info['fs_hz']} Hz, {info['duration_s']} s per run ({info['n_samples']} samples, after "
+        f"{info['settle_s']} s settling), band limit {info['band_limit_hz']} Hz",
+        f"fault_type: {_fmt_counts(counts['fault_type'])}",
+        f"fault_bearing: {_fmt_counts(counts['fault_bearing'])}",
+        f"fault_order: {_fmt_counts(counts['fault_order'])}",
+        f"input_speed_hz: {len(speeds)} distinct, {min(speeds):g} .. {max(speeds):g}" if speeds else
+        "input_speed_hz: -",
+        f"snr_db: {_fmt_counts(counts['snr_db'])}",
+        f"size on disk: {size / 2 ** 20:.1f} MiB ({info['signals']['parts']} signal parts)",
+    ]
+    if cross is not None:
+        lines.append("finished scenarios by fault_type x fault_order:")
+        lines += ["  " + ln for ln in cross.to_string().splitlines()]
+    if len(failed):
+        lines.append(f"failures: {len(failed)}")
+        lines += [f"  {n} x {e}" for e, n in errors.most_common(5)]
+    return {"report": "\n".join(lines), "complete": True, "path": str(dd.root), "scenarios": counts["scenarios"],
+            "ok": counts["ok"], "failed": counts["failed"], "counts": counts, "fs_hz": info["fs_hz"],
+            "duration_s": info["duration_s"], "n_features": info["n_features"], "size_bytes": size,
+            "channels": [c["name"] for c in info["channels"]],
+            "errors": dict(errors)}

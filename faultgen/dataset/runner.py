@@ -1,0 +1,429 @@
+"""Dataset runner: plan → chunks → workers (joblib/loky or dask.distributed) → writer.
+
+:func:`generate` samples the scenarios (all validated before anything is
+written), groups them by :meth:`Recipe.system_fingerprint` (scenarios that
+share geometry, load and modal settings share one System, which
+:func:`faultgen.model.system.build_system` caches per process) and cuts each
+group into chunks of consecutive scenarios. A worker runs a whole chunk —
+simulate, extract features, encode the chunk's Parquet parts in memory — and
+returns the bytes; the parent renames them into place as each chunk arrives
+(:mod:`.writer`), so memory stays bounded by a few chunks and every finished
+chunk survives an interruption.
+
+The chunk partition depends on the recipe only (and is stored in the plan), so
+neither the results nor a resume depend on the number of workers or on the
+backend; every scenario's randomness comes from its own seed.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from collections import Counter
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping
+
+from ..errors import InputError
+from . import writer as w
+from .sampler import Scenario, plan_scenarios
+
+__all__ = ["generate", "run_chunk", "chunk_plan", "DEFAULT_MAX_CHUNK", "MAX_CHUNK_BYTES"]
+
+#: most scenarios per chunk
+DEFAULT_MAX_CHUNK = 32
+#: fewest scenarios per chunk (unless the dataset is smaller)
+DEFAULT_MIN_CHUNK = 4
+#: aim for at least this many chunks (load balance on many workers)
+TARGET_CHUNKS = 64
+#: bound on the uncompressed signals of one chunk, bytes
+MAX_CHUNK_BYTES = 256 * 2 ** 20
+
+
+# --------------------------------------------------------------------------- the worker side
+def extract(signals) -> dict:
+    """Features of one run: the only call of :func:`faultgen.features.extract_features`."""
+    from ..features import extract_features
+
+    return extract_features(signals)
+
+
+def feature_config_doc() -> dict:
+    """The :class:`faultgen.features.FeatureConfig` that :func:`extract` uses, as a dict (dataset.json)."""
+    from dataclasses import asdict
+
+    from ..features import FeatureConfig
+
+    return asdict(FeatureConfig())
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{exc.__class__.__name__}: {text[0] if text else ''}".strip()
+
+
+def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, Mapping[str, Any]]]) -> dict:
+    """Simulate one chunk and encode its parts (runs in a worker process).
+
+    Parameters
+    ----------
+    base : dict
+        The dataset recipe without its sampling space, as a plain dict.
+    chunk_index : int
+        The chunk's number in the plan.
+    items : list of (scenario_id, overrides)
+        Its scenarios.
+
+    Returns
+    -------
+    dict
+        ``chunk``, ``status`` (list of ``(scenario_id, "ok" | "failed", error)``),
+        ``features`` (Arrow IPC bytes) and ``signals`` (Parquet bytes), None
+        when no scenario finished; ``channels`` (names); ``timing`` (seconds of
+        the chunk: wall, integrator, whole ``simulate`` calls (System build
+        included), feature extraction).
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn
+        threadpool_limits = None
+    if threadpool_limits is not None:
+        with threadpool_limits(limits=1):
+            return _run_chunk(base, chunk_index, items)
+    return _run_chunk(base, chunk_index, items)  # pragma: no cover
+
+
+def _run_chunk(base, chunk_index, items) -> dict:
+    from ..model.system import build_system
+    from ..recipe import recipe_from_dict
+    from ..signals import channel_names
+    from ..simulation import scenario_labels, simulate
+
+    t0 = time.perf_counter()
+    base_recipe = recipe_from_dict(base)
+    status, ok_ids, labels, feats, fs, channels = [], [], [], [], [], []
+    integ = feat_time = sim_time = 0.0
+    names = channel_names()
+    for sid, overrides in items:
+        try:
+            recipe = base_recipe.with_overrides(overrides)
+            ts = time.perf_counter()
+            signals = simulate(build_system(recipe), recipe)
+            sim_time += time.perf_counter() - ts
+            integ += float(signals.metadata.get("solver", {}).get("wall_time_s", 0.0))
+            tf = time.perf_counter()
+            row = extract(signals)
+            feat_time += time.perf_counter() - tf
+            names = list(signals.channels)
+        except Exception as exc:  # noqa: BLE001 - a failed scenario is recorded, the run goes on
+            status.append((sid, "failed", _one_line(exc)))
+            continue
+        status.append((sid, "ok", None))
+        ok_ids.append(sid)
+        labels.append(scenario_labels(recipe))
+        feats.append({k: float(v) for k, v in row.items()})
+        fs.append(float(signals.fs_hz))
+        channels.append(signals.channels)
+    features_bytes = signals_bytes = None
+    if ok_ids:
+        features_bytes = w.table_to_ipc_bytes(w.features_table(ok_ids, labels, feats))
+        signals_bytes = w.table_to_parquet_bytes(w.signals_table(ok_ids, labels, fs, channels, names), "signals")
+    return {"chunk": chunk_index, "status": status, "features": features_bytes, "signals": signals_bytes,
+            "channels": names, "pid": os.getpid(),
+            "timing": {"wall_s": time.perf_counter() - t0, "integrator_s": integ, "simulate_s": sim_time,
+                       "features_s": feat_time, "scenarios": len(items)}}
+
+
+# --------------------------------------------------------------------------- the plan
+def _bytes_per_scenario(recipe) -> int:
+    from ..signals import channel_names
+
+    n = int(round(recipe["simulation.duration_s"] * recipe["simulation.fs_hz"]))
+    return 4 * n * len(channel_names())
+
+
+def chunk_plan(pairs, chunk_size: int | None = None) -> tuple[list[list[int]], int]:
+    """Group scenarios by System, cut the groups into chunks.
+
+    Returns ``(chunks, chunk_size)``: lists of scenario ids, groups in the
+    order of their first scenario, ids ascending within a chunk.
+    """
+    n = len(pairs)
+    if chunk_size is None:
+        largest = max((_bytes_per_scenario(r) for _, r in pairs), default=1)
+        chunk_size = min(DEFAULT_MAX_CHUNK, max(DEFAULT_MIN_CHUNK, math.ceil(n / TARGET_CHUNKS)))
+        chunk_size = max(1, min(chunk_size, MAX_CHUNK_BYTES // max(1, largest)))
+    if not isinstance(chunk_size, int) or chunk_size < 1:
+        raise InputError(f"generate: chunk_size = {chunk_size!r}: allowed an integer >= 1")
+    groups: dict[str, list[int]] = {}
+    for s, r in pairs:
+        groups.setdefault(r.system_fingerprint(), []).append(s.scenario_id)
+    chunks = []
+    for ids in groups.values():
+        for i in range(0, len(ids), chunk_size):
+            chunks.append(ids[i:i + chunk_size])
+    return chunks, chunk_size
+
+
+def _plan_hash(scenarios: list[Scenario], chunks: list[list[int]]) -> str:
+    h = hashlib.sha256()
+    for s in scenarios:
+        h.update(json.dumps([s.scenario_id, s.seed, w.json_safe(dict(s.overrides))], sort_keys=True,
+                            default=w.json_default).encode())
+    h.update(json.dumps(chunks).encode())
+    return h.hexdigest()[:16]
+
+
+def _param_keys(scenarios: list[Scenario]) -> list[str]:
+    return sorted({k for s in scenarios for k in s.params})
+
+
+def _param_kinds(keys: list[str]) -> dict[str, str]:
+    from ..recipe import SCHEMA
+
+    out = {}
+    for key in keys:
+        section, _, name = key.partition(".")
+        out[key] = SCHEMA[section][name].kind
+    return out
+
+
+# --------------------------------------------------------------------------- backends
+def _check_jobs(jobs) -> int:
+    if jobs is None:
+        from joblib import cpu_count  # respects cgroup / affinity limits, unlike os.cpu_count
+
+        return max(1, cpu_count())
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError(f"generate: --jobs {jobs!r}: allowed an integer >= 1 (default: all cores)")
+    return jobs
+
+
+def _import_distributed():
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise InputError("generate: --backend dask needs dask.distributed, which is not installed; "
+                         "allowed: pip install 'faultgen[cluster]', or --backend loky") from None
+    return distributed
+
+
+def _run_local(tasks: list[tuple], jobs: int) -> Iterable[dict]:
+    if jobs == 1 or len(tasks) <= 1:
+        for t in tasks:
+            yield run_chunk(*t)
+        return
+    from joblib import Parallel, delayed
+
+    parallel = Parallel(n_jobs=min(jobs, len(tasks)), backend="loky", return_as="generator_unordered",
+                        batch_size=1, pre_dispatch="2*n_jobs")
+    yield from parallel(delayed(run_chunk)(*t) for t in tasks)
+
+
+def _run_dask(tasks: list[tuple], jobs: int, scheduler, plan_hash: str) -> Iterable[dict]:
+    import logging
+
+    distributed = _import_distributed()
+    cluster = None
+    if scheduler is None:
+        cluster = distributed.LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.ERROR)
+        client = distributed.Client(cluster)
+    elif isinstance(scheduler, str):
+        try:
+            client = distributed.Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"generate: --scheduler {scheduler}: cannot connect ({exc.__class__.__name__}); "
+                             f"allowed the address of a running dask scheduler, e.g. tcp://host:8786") from None
+    else:  # a Client or a cluster object given from Python
+        client = scheduler if isinstance(scheduler, distributed.Client) else distributed.Client(scheduler)
+    try:
+        nthreads = sum(client.nthreads().values()) or 1
+        window = max(2, 2 * nthreads)
+        pending = iter(tasks)
+        ac = distributed.as_completed()
+        for t in pending:
+            ac.add(client.submit(run_chunk, *t, key=f"faultgen-{plan_hash}-chunk-{t[1]}", pure=False))
+            if ac.count() >= window:
+                break
+        for future in ac:
+            result = future.result()
+            future.release()
+            nxt = next(pending, None)
+            if nxt is not None:
+                ac.add(client.submit(run_chunk, *nxt, key=f"faultgen-{plan_hash}-chunk-{nxt[1]}", pure=False))
+            yield result
+    finally:
+        if client is not scheduler:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _progress(total: int, initial: int, quiet: bool):
+    if quiet or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="scenario", desc="generate", file=sys.stderr,
+                dynamic_ncols=True, smoothing=0.05)
+
+
+# --------------------------------------------------------------------------- generate
+def _as_recipe(recipe):
+    from ..recipe import Recipe, load_recipe
+
+    if isinstance(recipe, Recipe):
+        return recipe
+    if isinstance(recipe, (str, os.PathLike)):
+        return load_recipe(recipe)
+    raise InputError(f"generate: expected a Recipe or a recipe path, got {type(recipe).__name__}")
+
+
+def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", scheduler=None,
+             resume: bool = False, quiet: bool = False, chunk_size: int | None = None) -> dict:
+    """Generate a labelled dataset (DESIGN.md "Dataset") from a recipe with a ``[sampling]`` section.
+
+    Parameters
+    ----------
+    recipe : Recipe or path
+        The dataset recipe.
+    out : path
+        The dataset directory: new or empty, or (with ``resume``) the directory
+        of an interrupted run of the same recipe.
+    jobs : int, optional
+        Worker processes; default all cores. ``1`` runs in this process.
+    backend : {"loky", "dask"}
+        joblib's loky process pool, or dask.distributed (``pip install
+        'faultgen[cluster]'``).
+    scheduler : str or distributed.Client, optional
+        dask scheduler address (``tcp://host:8786``) or client; default a
+        LocalCluster of ``jobs`` single-threaded worker processes. Remote
+        workers need faultgen installed; the parts are written by this process.
+    resume : bool
+        Finish an interrupted run: chunks already written are kept, the rest
+        is computed, then the dataset is consolidated.
+    quiet : bool
+        No progress bar (there is none either when stderr is not a terminal).
+    chunk_size : int, optional
+        Scenarios per chunk (default from the dataset size: 4–32, fewer for
+        long signals). Stored in the plan; a resume keeps the original.
+
+    Returns
+    -------
+    dict
+        ``report`` (text), ``path``, ``scenarios``, ``ok``, ``failed``,
+        ``computed`` (scenarios simulated in this call), ``wall_time_s``,
+        ``integrator_time_s`` (Newmark kernel), ``simulate_time_s`` (whole
+        ``simulate`` calls), ``features_time_s``, ``worker_time_s`` (summed
+        over workers), ``jobs``, ``backend``.
+
+    Raises
+    ------
+    InputError
+        Bad sampling plan, bad arguments, an existing non-empty directory
+        without ``resume``, a resume with another recipe; nothing is written.
+    """
+    t_start = time.perf_counter()
+    recipe = _as_recipe(recipe)
+    if backend not in ("loky", "dask"):
+        raise InputError(f"generate: --backend {backend!r}: allowed loky | dask")
+    jobs = _check_jobs(jobs)
+    if backend == "dask":
+        _import_distributed()
+    elif scheduler is not None:
+        raise InputError("generate: --scheduler is for --backend dask")
+    base, pairs = plan_scenarios(recipe)
+    scenarios = [s for s, _ in pairs]
+    dd = w.DatasetDir(out)
+    old_plan = dd.read_plan() if resume else None
+    if old_plan is not None and chunk_size is None:
+        chunk_size = old_plan.get("chunk_size")
+    chunks, chunk_size = chunk_plan(pairs, chunk_size)
+    plan_doc = {
+        "schema_version": w.DATASET_SCHEMA_VERSION,
+        "recipe_fingerprint": recipe.fingerprint(),
+        "plan_hash": _plan_hash(scenarios, chunks),
+        "scenarios": len(scenarios),
+        "chunk_size": chunk_size,
+        "chunks": chunks,
+        "recipe": recipe.to_dict(),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
+    state = dd.check_target(plan_doc, resume)
+    if state == "complete":
+        info = dd.read_info()
+        counts = info["counts"]
+        return {"report": f"{out}: already complete ({counts['scenarios']} scenarios, {counts['ok']} ok, "
+                          f"{counts['failed']} failed); nothing to do",
+                "path": str(out), "scenarios": counts["scenarios"], "ok": counts["ok"],
+                "failed": counts["failed"], "computed": 0, "wall_time_s": time.perf_counter() - t_start,
+                "integrator_time_s": 0.0, "simulate_time_s": 0.0, "features_time_s": 0.0, "worker_time_s": 0.0,
+                "jobs": jobs,
+                "backend": backend}
+    # ---- from here on we write
+    dd.start(plan_doc)
+    plan_doc = dd.read_plan() or plan_doc  # keep the creation time of the first attempt
+    dd.remove_temporaries()
+    done = dd.done_chunks() & set(range(len(chunks)))
+    by_id = {s.scenario_id: (s, r) for s, r in pairs}
+    base_dict = base.to_dict()
+    tasks = [(base_dict, k, [(sid, dict(by_id[sid][0].overrides)) for sid in ids])
+             for k, ids in enumerate(chunks) if k not in done]
+    param_keys = _param_keys(scenarios)
+    param_kinds = _param_kinds(param_keys)
+    from ..simulation import scenario_labels
+
+    n_done = sum(len(chunks[k]) for k in done)
+    bar = _progress(len(scenarios), n_done, quiet)
+    timing = Counter()
+    channels = None
+    computed = 0
+    try:
+        results = _run_dask(tasks, jobs, scheduler, plan_doc["plan_hash"]) if backend == "dask" \
+            else _run_local(tasks, jobs)
+        for res in results:
+            k = res["chunk"]
+            rows = []
+            for sid, status, error in res["status"]:
+                s, r = by_id[sid]
+                rows.append({"scenario_id": sid, "labels": scenario_labels(r), "params": s.params,
+                             "seed": s.seed, "status": status, "error": error})
+            table = w.scenarios_table(rows, param_keys, param_kinds)
+            dd.write_chunk(k, w.table_to_ipc_bytes(table), res["features"], res["signals"])
+            for key in ("wall_s", "integrator_s", "simulate_s", "features_s"):
+                timing[key] += res["timing"][key]
+            channels = res["channels"]
+            computed += len(res["status"])
+            if bar is not None:
+                bar.update(len(res["status"]))
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t_start
+    generation = {"jobs": jobs, "backend": backend, "wall_time_s": wall, "computed": computed,
+                  "worker_time_s": timing["wall_s"], "integrator_time_s": timing["integrator_s"],
+                  "simulate_time_s": timing["simulate_s"], "features_time_s": timing["features_s"]}
+    from .reader import consolidate
+
+    info = consolidate(dd, plan_doc, recipe, base, pairs, param_keys, generation, channels)
+    wall = time.perf_counter() - t_start
+    counts = info["counts"]
+    workers = "in this process" if backend == "loky" and (jobs == 1 or len(tasks) <= 1) else \
+        f"{jobs} {backend} worker{'s' if jobs != 1 else ''}" if scheduler is None else f"dask scheduler {scheduler}"
+    rate = computed / wall * 3600 if wall > 0 else math.inf
+    report = (f"wrote {out}: {counts['scenarios']} scenarios ({counts['ok']} ok, {counts['failed']} failed), "
+              f"{info['n_features']} features, {info['signals']['parts']} signal parts, "
+              f"{info['size_bytes'] / 2 ** 20:.1f} MiB; computed {computed} scenarios in {wall:.1f} s "
+              f"({rate:.0f} scenarios/h, {workers})")
+    if counts["failed"]:
+        report += f"\n{counts['failed']} scenario(s) failed: see status and error in scenarios.parquet " \
+                  f"(faultgen inspect {out})"
+    return {"report": report, "path": str(out), "scenarios": counts["scenarios"], "ok": counts["ok"],
+            "failed": counts["failed"], "computed": computed, "wall_time_s": wall,
+            "integrator_time_s": timing["integrator_s"], "simulate_time_s": timing["simulate_s"],
+            "features_time_s": timing["features_s"], "worker_time_s": timing["wall_s"], "jobs": jobs,
+            "backend": backend}

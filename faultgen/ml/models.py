@@ -1,0 +1,127 @@
+"""The baseline classifiers and the choice of their input columns.
+
+Three scikit-learn pipelines, all seeded (``random_state``) so that a training run is
+reproducible:
+
+``"hgb"`` (default)
+    non-finite values to NaN, standardisation, ``HistGradientBoostingClassifier``
+    (gradient-boosted trees; NaN is a value the trees route, so no imputation).
+``"rf"``
+    non-finite values to NaN, median imputation, ``RandomForestClassifier`` (300 trees).
+``"logreg"``
+    non-finite values to NaN, median imputation, standardisation, multinomial
+    ``LogisticRegression`` (L2, C = 1): the linear baseline.
+
+``"rf"`` and ``"logreg"`` weight the classes inversely to their frequency
+(``class_weight="balanced"``), in line with the metrics they are judged by (macro-F1,
+balanced accuracy). ``"hgb"`` does not: with sample weights scikit-learn 1.9's
+HistGradientBoosting fits ~12 times slower (measured: 132 s against 11 s for 30 rounds on
+351 rows x 3380 features), and faultgen's samplers balance the fault types anyway.
+
+Feature columns (:func:`feature_columns`) are the numeric columns of a features table
+that are not the scenario id, a label column (DESIGN.md), a sampled parameter
+(``param__...``) or run metadata; the label columns can never be features.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["MODELS", "TARGETS", "LABEL_COLUMNS", "NON_FEATURE_COLUMNS", "feature_columns", "make_model",
+           "to_finite_or_nan", "class_order"]
+
+#: Label columns of every faultgen table (DESIGN.md "Label columns").
+LABEL_COLUMNS = ("fault_type", "fault_bearing", "fault_order", "fault_amplitude_m", "input_speed_hz",
+                 "input_torque_nm", "snr_db")
+#: Columns that are never features: id, labels and run metadata of the dataset tables.
+NON_FEATURE_COLUMNS = ("scenario_id",) + LABEL_COLUMNS + ("seed", "status", "error", "fs_hz")
+#: Targets a model can be trained for.
+TARGETS = ("fault_type", "fault_order", "fault_bearing")
+#: Model names and what they are.
+MODELS = {
+    "hgb": "standardise + HistGradientBoostingClassifier",
+    "rf": "median imputation + RandomForestClassifier (300 trees)",
+    "logreg": "median imputation + standardise + LogisticRegression (multinomial, L2, C = 1)",
+}
+
+_CANONICAL_ORDER = {
+    "fault_type": ("none", "inner", "outer", "ball"),
+    "fault_bearing": ("none", "B1", "B2", "B3", "B4"),
+}
+
+
+def feature_columns(columns) -> list[str]:
+    """The feature columns of a features table, in table order.
+
+    Parameters
+    ----------
+    columns : iterable of str, or pandas.DataFrame
+        Column names (a DataFrame: only its numeric columns are candidates).
+
+    Returns
+    -------
+    list of str
+        Every column that is not in :data:`NON_FEATURE_COLUMNS` and does not start
+        with ``param__`` (a sampled recipe parameter, e.g. ``param__fault__order``).
+    """
+    if hasattr(columns, "dtypes"):
+        from pandas.api.types import is_bool_dtype, is_numeric_dtype
+
+        names = [c for c, t in columns.dtypes.items() if is_numeric_dtype(t) and not is_bool_dtype(t)]
+    else:
+        names = list(columns)
+    excluded = set(NON_FEATURE_COLUMNS)
+    return [c for c in names if c not in excluded and not str(c).startswith("param__")]
+
+
+def to_finite_or_nan(X):
+    """``X`` as float64 with ``+-inf`` replaced by NaN (a picklable pipeline step)."""
+    X = np.array(X, dtype=np.float64, copy=True)
+    X[~np.isfinite(X)] = np.nan
+    return X
+
+
+def class_order(target: str, values) -> list:
+    """Classes present in ``values``, in the canonical order of the target.
+
+    ``fault_type``: none, inner, outer, ball; ``fault_bearing``: none, B1..B4;
+    otherwise ascending (``fault_order``: 0 = healthy, then the orders).
+    """
+    present = list(dict.fromkeys(v.item() if hasattr(v, "item") else v for v in values))
+    canon = _CANONICAL_ORDER.get(target)
+    if canon is not None:
+        return [c for c in canon if c in present] + sorted(c for c in present if c not in canon)
+    return sorted(present)
+
+
+def make_model(model: str = "hgb", random_state: int = 0):
+    """A fresh, unfitted pipeline for ``model`` (see :data:`MODELS`).
+
+    Raises
+    ------
+    InputError
+        Unknown model name.
+    """
+    from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier
+    from sklearn.impute import SimpleImputer
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import Pipeline
+    from sklearn.preprocessing import FunctionTransformer, StandardScaler
+
+    finite = ("finite", FunctionTransformer(to_finite_or_nan, feature_names_out="one-to-one"))
+    if model == "hgb":
+        steps = [finite, ("scale", StandardScaler()),
+                 ("clf", HistGradientBoostingClassifier(random_state=random_state))]
+    elif model == "rf":
+        steps = [finite, ("impute", SimpleImputer(strategy="median", keep_empty_features=True)),
+                 ("clf", RandomForestClassifier(n_estimators=300, class_weight="balanced", n_jobs=1,
+                                                random_state=random_state))]
+    elif model == "logreg":
+        steps = [finite, ("impute", SimpleImputer(strategy="median", keep_empty_features=True)),
+                 ("scale", StandardScaler()),
+                 ("clf", LogisticRegression(C=1.0, max_iter=5000, class_weight="balanced",
+                                            random_state=random_state))]
+    else:
+        raise InputError(f"model {model!r}: allowed {' | '.join(MODELS)}")
+    return Pipeline(steps)

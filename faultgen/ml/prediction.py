@@ -1,0 +1,477 @@
+""":func:`predict`: apply a trained model to a run, a dataset, or external (measured) signals.
+
+Inputs
+------
+a dataset directory
+    Its ``features.parquet`` (one prediction per scenario; accuracy against its labels).
+a one-run Parquet file (``faultgen simulate --out RUN.parquet``)
+    Sampling rate and machine frequencies from its metadata.
+external samples: ``.csv``, ``.npy`` or a Parquet file without faultgen metadata
+    One column per channel (a ``time_s`` column is ignored), a sampling rate
+    (``fs_hz``) and the input shaft speed (``speed_hz``) given by the caller. Columns
+    named like faultgen channels (``b1_ax_m_s2``) are taken as such; others are mapped
+    with ``COLUMN=CHANNEL`` (``acc1=b1_ax_m_s2``; for ``.npy``, 2-D samples x channels,
+    the column is the index, or plain names are given in column order). The machine
+    frequencies are those of the model's stored geometry at ``speed_hz``.
+
+Features of signals are computed with the model's :class:`FeatureConfig` restricted to
+the channels the model uses, so they are the columns it was trained on. To keep them
+comparable with the training records:
+
+* a sampling rate above the training rate is resampled to it
+  (:func:`scipy.signal.resample_poly`, polyphase with an anti-aliasing FIR); a lower
+  one is accepted only if every feature the model uses can still be computed (all its
+  lines and order bands below the Nyquist frequency);
+* the record is cut into segments of the training record length (the frequency
+  resolution ``1/T`` of the training spectra), at most :data:`MAX_SEGMENTS`; the class
+  probabilities are the mean over the segments. A record shorter than one training
+  record is refused.
+
+Everything that makes the model's features uncomputable is refused with an
+:class:`~faultgen.errors.InputError` of one line: unknown model directory, a channel
+the model uses missing, ``fs_hz`` too low, a record too short, ``fs_hz``/``speed_hz``
+missing for external files, an unreadable file.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .store import Model, load_model
+
+__all__ = ["predict", "parse_channel_map", "signals_features", "MAX_SEGMENTS"]
+
+#: Most segments of one training record length averaged per input.
+MAX_SEGMENTS = 16
+_REL = 1e-6
+
+
+# --------------------------------------------------------------------------- channel mapping
+def parse_channel_map(channels, columns: list[str], positional: bool = False) -> dict:
+    """``{column: channel}`` from ``["COLUMN=CHANNEL", ...]`` (or a dict, or plain names in order).
+
+    Columns already named like faultgen channels map to themselves unless mapped.
+
+    Raises
+    ------
+    InputError
+        Malformed entry, unknown column, unknown channel name, two columns for one channel.
+    """
+    from ..signals import channel_names
+
+    known = set(channel_names())
+    if isinstance(channels, dict):
+        pairs = list(channels.items())
+    else:
+        entries = [channels] if isinstance(channels, str) else list(channels or ())
+        pairs, bare = [], []
+        for e in entries:
+            col, eq, ch = str(e).partition("=")
+            if eq:
+                if not col.strip() or not ch.strip():
+                    raise InputError(f"--channel {e!r}: expected COLUMN=CHANNEL, e.g. acc1=b1_ax_m_s2")
+                pairs.append((col.strip(), ch.strip()))
+            else:
+                bare.append(str(e).strip())
+        if bare:
+            if not positional:
+                raise InputError(f"--channel {bare[0]!r}: expected COLUMN=CHANNEL, e.g. acc1=b1_ax_m_s2 "
+                                 "(plain names in column order are for .npy files)")
+            if pairs:
+                raise InputError("--channel: give either plain names in column order or INDEX=CHANNEL, not both")
+            if len(bare) != len(columns):
+                raise InputError(f"--channel: {len(bare)} names for {len(columns)} columns of the array; "
+                                 "give one name per column, in order")
+            pairs = list(zip(columns, bare))
+    mapping = {}
+    for col, ch in pairs:
+        col = str(col)
+        if col not in columns:
+            raise InputError(f"--channel {col}={ch}: the input has no column {col!r} (it has "
+                             f"{', '.join(columns[:12])}{', ...' if len(columns) > 12 else ''})")
+        if ch not in known:
+            raise InputError(f"--channel {col}={ch}: {ch!r} is not a faultgen channel name; allowed "
+                             "b1_x_m .. b4_axial_force_n (<bearing>_<quantity>_<unit>, e.g. b1_ax_m_s2)")
+        mapping[col] = ch
+    for col in columns:
+        if col in known and col not in mapping and col not in mapping.values():
+            mapping[col] = col
+    seen = {}
+    for col, ch in mapping.items():
+        if ch in seen:
+            raise InputError(f"--channel: columns {seen[ch]!r} and {col!r} both give channel {ch}")
+        seen[ch] = col
+    return mapping
+
+
+# --------------------------------------------------------------------------- features of signals
+def _check_rate(name: str, value) -> float:
+    if value is None:
+        raise InputError(f"--{name.replace('_', '-')} is required for external signals (a CSV, NumPy or "
+                         "plain Parquet file of samples)")
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"--{name.replace('_', '-')} {value}: allowed a number > 0")
+    return v
+
+
+def _resample(channels: dict, fs: float, fs_train: float) -> tuple[dict, float, str | None]:
+    from scipy.signal import resample_poly
+
+    ratio = Fraction(fs_train / fs).limit_denominator(1000)
+    up, down = ratio.numerator, ratio.denominator
+    fs_new = fs * up / down
+    out = {k: resample_poly(np.asarray(v, dtype=np.float64), up, down) for k, v in channels.items()}
+    return out, fs_new, f"resampled from {fs:g} Hz to {fs_new:g} Hz (the training rate {fs_train:g} Hz)"
+
+
+def signals_features(model: Model, channels: dict, fs_hz: float, machine: dict) -> tuple[list[dict], list[str]]:
+    """Feature rows of one record for a model: one per segment of the training length.
+
+    Parameters
+    ----------
+    model : Model
+    channels : dict of str to 1-D array
+        Faultgen channel names to samples (SI units as the names say).
+    fs_hz : float
+        Sampling rate, Hz.
+    machine : dict
+        Characteristic frequencies (:func:`faultgen.model.kinematics.machine_frequencies`).
+
+    Returns
+    -------
+    rows : list of dict
+        Feature dicts of the segments.
+    notes : list of str
+        What was done to the record (resampling, segments).
+
+    Raises
+    ------
+    InputError
+        Missing channel, fs too low, record too short, features not computable.
+    """
+    from ..features import extract_features
+    from ..signals import Signals
+
+    need = model.channels
+    missing = [c for c in need if c not in channels]
+    if missing:
+        def some(names):
+            return ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
+
+        raise InputError(f"input lacks {len(missing)} channel(s) the model uses: {some(missing)} (it has "
+                         f"{some(sorted(channels)) or 'none'}); map columns with --channel COLUMN=CHANNEL, or "
+                         "train a model on the channels you have (faultgen.ml.train(DIR, channels=[...]))")
+    sig = model.meta["signals"]
+    fs_train = float(sig["fs_hz"])
+    duration_train = float(sig["duration_s"])
+    notes = []
+    chans = {c: np.asarray(channels[c], dtype=np.float64) for c in need}
+    for c, x in chans.items():
+        if x.ndim != 1:
+            raise InputError(f"channel {c}: expected 1-D samples, got shape {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise InputError(f"channel {c}: holds non-finite values (NaN or inf)")
+    fs = float(fs_hz)
+    if fs > fs_train * (1 + _REL):
+        chans, fs, note = _resample(chans, fs, fs_train)
+        notes.append(note)
+    elif fs < fs_train * (1 - _REL):
+        notes.append(f"sampling rate {fs:g} Hz below the training rate {fs_train:g} Hz: broadband statistics "
+                     "(rms, peak, kurtosis) see a narrower band than in training")
+    n = len(next(iter(chans.values())))
+    seg = int(round(duration_train * fs))
+    if n < seg - 1:
+        raise InputError(f"record too short: {n / fs:.4g} s ({n} samples at {fs:g} Hz); the model was trained on "
+                         f"{duration_train:g} s records (frequency resolution {1 / duration_train:g} Hz): give "
+                         f"at least {duration_train:g} s")
+    seg = min(seg, n)
+    n_seg = max(1, n // seg)
+    if n_seg > MAX_SEGMENTS:
+        notes.append(f"used the first {MAX_SEGMENTS} of {n_seg} segments of {duration_train:g} s")
+        n_seg = MAX_SEGMENTS
+    elif n_seg > 1 or n > seg:
+        notes.append(f"{n_seg} segment(s) of {duration_train:g} s of the {n / fs:.4g} s record, probabilities "
+                     "averaged")
+    cfg = replace(model.feature_config, channels=tuple(need), quantities=None)
+    usual_nan = set(model.meta.get("features_with_nan_in_training", ()))
+    rows = []
+    for k in range(n_seg):
+        part = Signals(channels={c: x[k * seg:(k + 1) * seg] for c, x in chans.items()}, fs_hz=fs,
+                       metadata={"machine": machine})
+        feats = extract_features(part, cfg)
+        absent = [f for f in model.features if f not in feats]
+        if absent:
+            raise InputError(f"the model's features cannot be computed from these signals: {len(absent)} missing "
+                             f"(e.g. {absent[0]}); the model's machine or FeatureConfig differs from these signals'")
+        bad = [f for f in model.features if f not in usual_nan and not math.isfinite(feats[f])]
+        if bad:
+            if fs < fs_train * (1 - _REL):
+                raise InputError(f"--fs-hz {fs_hz:g} too low for the lines the model uses: {len(bad)} of its "
+                                 f"features lie above the Nyquist frequency {fs / 2:g} Hz (e.g. {bad[0]}); "
+                                 f"the model was trained at {fs_train:g} Hz")
+            raise InputError(f"{len(bad)} features the model uses cannot be computed from these signals "
+                             f"(e.g. {bad[0]}: NaN); is a channel constant?")
+        rows.append(feats)
+    return rows, notes
+
+
+def _probabilities(model: Model, rows: list[dict]) -> np.ndarray:
+    from .evaluation import thread_limit
+
+    X = np.array([[row[f] for f in model.features] for row in rows], dtype=np.float64)
+    with thread_limit(len(X)):
+        return model.pipeline.predict_proba(X)
+
+
+def _prediction(model: Model, proba: np.ndarray) -> tuple:
+    labels = [str(c) for c in model.meta["labels"]]
+    by_class = {str(c): float(p) for c, p in zip(model.classes, proba)}
+    probs = {c: by_class.get(c, 0.0) for c in labels}
+    best = model.classes[int(np.argmax(proba))]
+    return best, probs
+
+
+# --------------------------------------------------------------------------- readers
+def _faultgen_meta(path: Path):
+    import pyarrow.parquet as pq
+
+    try:
+        schema = pq.read_schema(path)
+    except Exception as exc:  # noqa: BLE001 - pyarrow raises several types for a non-Parquet file
+        raise InputError(f"{path}: not a readable Parquet file ({exc.__class__.__name__})") from None
+    raw = (schema.metadata or {}).get(b"faultgen")
+    if not raw:
+        return None
+    try:
+        return json.loads(raw)
+    except ValueError:
+        return None
+
+
+def _read_table(path: Path, kind: str):
+    """Columns of an external file: (names, dict name -> 1-D float array)."""
+    if kind == "npy":
+        try:
+            a = np.load(path, allow_pickle=False)
+        except Exception as exc:  # noqa: BLE001
+            raise InputError(f"{path}: not a readable .npy file ({exc.__class__.__name__})") from None
+        if a.ndim == 1:
+            a = a[:, None]
+        if a.ndim != 2 or not np.issubdtype(a.dtype, np.number):
+            raise InputError(f"{path}: expected a 2-D numeric array (samples x channels), got {a.ndim}-D {a.dtype}")
+        if a.shape[0] < a.shape[1]:
+            raise InputError(f"{path}: shape {a.shape} has fewer samples than channels; the array must be "
+                             "samples x channels (transpose it)")
+        names = [str(j) for j in range(a.shape[1])]
+        return names, {n: a[:, j] for j, n in enumerate(names)}
+    import pandas as pd
+
+    try:
+        df = pd.read_csv(path) if kind == "csv" else pd.read_parquet(path)
+    except Exception as exc:  # noqa: BLE001 - parser errors of many kinds
+        raise InputError(f"{path}: not a readable {kind.upper()} file ({exc.__class__.__name__})") from None
+    names = [str(c) for c in df.columns]
+    return names, {str(c): df[c] for c in df.columns}
+
+
+def _numeric(name: str, values) -> np.ndarray:
+    try:
+        x = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"column {name!r}: not numeric") from None
+    return x
+
+
+def _same(a: float, b: float) -> bool:
+    return abs(a - b) <= _REL * max(abs(a), abs(b))
+
+
+def _machine_check(model: Model, machine: dict) -> str | None:
+    from ..model.kinematics import machine_frequencies
+    from .training import geometry_recipe
+
+    try:
+        mine = machine_frequencies(geometry_recipe(model.meta["geometry"]), machine["input_shaft_hz"])
+    except Exception:  # noqa: BLE001 - a foreign machine dict: report, do not fail
+        return "the run's machine frequencies could not be compared with the model's geometry"
+    same = list(mine.get("teeth", [])) == list(machine.get("teeth", [])) and all(
+        _same(float(mine["bearings"][b][k]), float(machine["bearings"][b][k]))
+        for b in mine["bearings"] if b in machine.get("bearings", {})
+        for k in ("cage_hz", "ball_spin_hz", "ball_pass_outer_hz"))
+    return None if same else "the run's machine (teeth, bearing frequencies) differs from the model's: " \
+                             "its features are out of the training domain"
+
+
+def _speed_note(model: Model, speed: float) -> str | None:
+    s = model.meta["signals"]
+    lo, hi = float(s["speed_min_hz"]), float(s["speed_max_hz"])
+    if speed < lo * (1 - 1e-9) or speed > hi * (1 + 1e-9):
+        return f"input speed {speed:g} Hz outside the training speeds {lo:g}-{hi:g} Hz (extrapolation)"
+    return None
+
+
+# --------------------------------------------------------------------------- predict
+def _predict_dataset(model: Model, path: Path) -> dict:
+    from ..dataset import load_dataset
+    from .evaluation import _as_str, score
+
+    ds = load_dataset(path)
+    table = ds.features
+    absent = [f for f in model.features if f not in table.columns]
+    if absent:
+        raise InputError(f"dataset {path}: lacks {len(absent)} feature(s) the model uses (e.g. {absent[0]}); "
+                         "it was made with another machine, channel set or FeatureConfig")
+    warnings = []
+    if len(table) == 0:
+        raise InputError(f"dataset {path}: no finished scenario to predict")
+    prov = model.meta.get("provenance", {})
+    if Path(prov.get("dataset_path", "")) == Path(ds.path).resolve():
+        warnings.append("this is the model's training dataset: the saved model was refit on all of it, so "
+                        "these predictions are in-sample (see report.md for the held-out scores)")
+    X = table[model.features].to_numpy(dtype=np.float64)
+    from .evaluation import thread_limit
+
+    with thread_limit(len(X)):
+        proba = model.pipeline.predict_proba(X)
+    preds = []
+    target = model.target
+    truth = table[target].tolist() if target in table.columns else None
+    for i in range(len(table)):
+        best, probs = _prediction(model, proba[i])
+        row = {"scenario_id": int(table["scenario_id"].iloc[i]), "predicted": best, "probabilities": probs}
+        if truth is not None:
+            row["true"] = truth[i]
+        preds.append(row)
+    out = {"input_kind": "dataset", "predictions": preds, "warnings": warnings}
+    if truth is not None:
+        sc = score(_as_str(truth), _as_str([r["predicted"] for r in preds]), model.meta["labels"])
+        out.update({"accuracy": sc["accuracy"], "macro_f1": sc["macro_f1"],
+                    "balanced_accuracy": sc["balanced_accuracy"], "confusion_matrix": sc["confusion_matrix"]})
+    return out
+
+
+def _predict_signals(model: Model, path: Path, kind: str, fs_hz, speed_hz, channels) -> dict:
+    from ..model.kinematics import machine_frequencies
+    from .training import geometry_recipe
+
+    warnings = []
+    if kind == "run":
+        from ..signals import Signals
+
+        try:
+            sig = Signals.from_parquet(path)
+        except Exception as exc:  # noqa: BLE001
+            raise InputError(f"{path}: not a faultgen run Parquet file ({exc.__class__.__name__})") from None
+        machine = sig.machine
+        fs = float(sig.fs_hz)
+        if fs_hz is not None and not _same(float(fs_hz), fs):
+            raise InputError(f"--fs-hz {fs_hz:g}: the run {path.name} was sampled at {fs:g} Hz (its metadata)")
+        speed = float(machine["input_shaft_hz"])
+        if speed_hz is not None and not _same(float(speed_hz), speed):
+            raise InputError(f"--speed-hz {speed_hz:g}: the run {path.name} ran at {speed:g} Hz (its metadata)")
+        names = list(sig.channels)
+        mapping = parse_channel_map(channels, names)
+        data = {ch: sig.channels[col] for col, ch in mapping.items()}
+        note = _machine_check(model, machine)
+        if note:
+            warnings.append(note)
+    else:
+        if model.meta.get("geometry_varies"):
+            raise InputError(f"model {model.path}: trained on several machine geometries "
+                             f"({', '.join(model.meta['geometry_varies'])}); it predicts on dataset features only")
+        fs = _check_rate("fs_hz", fs_hz)
+        speed = _check_rate("speed_hz", speed_hz)
+        names, cols = _read_table(path, kind)
+        if not names:
+            raise InputError(f"{path}: no columns")
+        mapping = parse_channel_map(channels, names, positional=(kind == "npy"))
+        if not mapping:
+            raise InputError(f"{path}: no column is a faultgen channel ({', '.join(names[:8])}"
+                             f"{', ...' if len(names) > 8 else ''}); map them with --channel COLUMN=CHANNEL, "
+                             f"e.g. --channel {names[0]}={model.channels[0]}")
+        data = {ch: _numeric(col, cols[col]) for col, ch in mapping.items()}
+        ignored = [c for c in names if c not in mapping and c != "time_s"]
+        if ignored:
+            warnings.append(f"ignored columns: {', '.join(ignored[:10])}{' ...' if len(ignored) > 10 else ''}")
+        machine = machine_frequencies(geometry_recipe(model.meta["geometry"]), speed)
+    note = _speed_note(model, speed)
+    if note:
+        warnings.append(note)
+    rows, notes = signals_features(model, data, fs, machine)
+    warnings += notes
+    proba = _probabilities(model, rows).mean(axis=0)
+    best, probs = _prediction(model, proba)
+    pred = {"input": str(path), "predicted": best, "probabilities": probs, "segments": len(rows),
+            "fs_hz": fs, "speed_hz": speed}
+    return {"input_kind": "run" if kind == "run" else f"external {kind}", "predictions": [pred],
+            "warnings": warnings}
+
+
+def predict(model_dir, input, fs_hz: float | None = None, speed_hz: float | None = None, channels=()) -> dict:
+    """Predict the target of a trained model for a run, a dataset, or external signals.
+
+    Parameters
+    ----------
+    model_dir : path
+        A model directory written by :func:`faultgen.ml.train`.
+    input : path
+        A dataset directory, a one-run Parquet file, or a ``.csv`` / ``.npy`` / Parquet
+        file of samples (see the module docstring).
+    fs_hz : float, optional
+        Sampling rate of external samples, Hz (required for them).
+    speed_hz : float, optional
+        Input shaft speed of external samples, Hz (required for them).
+    channels : sequence of str or dict
+        ``COLUMN=CHANNEL`` entries (or ``{column: channel}``); for ``.npy``, plain names
+        in column order.
+
+    Returns
+    -------
+    dict
+        ``report`` (text), ``model_dir``, ``model``, ``target``, ``labels``, ``input``,
+        ``input_kind`` (``dataset`` | ``run`` | ``external csv|npy|parquet``),
+        ``predictions`` (per input or per scenario: ``predicted``, ``probabilities``
+        ``{class: p}``, and ``scenario_id`` and ``true`` for a dataset, ``segments``,
+        ``fs_hz``, ``speed_hz`` for signals), ``warnings``; for a dataset with labels
+        also ``accuracy``, ``macro_f1``, ``balanced_accuracy``, ``confusion_matrix``.
+
+    Raises
+    ------
+    InputError
+        Unknown model directory, unreadable input, missing channel, fs too low, record
+        too short, missing ``fs_hz``/``speed_hz`` for external samples.
+    """
+    from .report import predict_text
+
+    model = load_model(model_dir)
+    path = Path(input)
+    if not path.exists():
+        raise InputError(f"predict: {input}: no such file or directory")
+    if path.is_dir():
+        if channels or fs_hz is not None or speed_hz is not None:
+            raise InputError(f"predict: {input} is a dataset directory; --fs-hz, --speed-hz and --channel are "
+                             "for signal files")
+        body = _predict_dataset(model, path)
+    else:
+        suffix = path.suffix.lower()
+        if suffix == ".parquet":
+            meta = _faultgen_meta(path)
+            kind = "run" if meta and meta.get("machine") else "parquet"
+        elif suffix == ".csv":
+            kind = "csv"
+        elif suffix == ".npy":
+            kind = "npy"
+        else:
+            raise InputError(f"predict: {input}: allowed a dataset directory, a .parquet, .csv or .npy file")
+        body = _predict_signals(model, path, kind, fs_hz, speed_hz, channels)
+    result = {"model_dir": str(model.path), "model": model.meta["model_name"], "target": model.target,
+              "labels": list(model.meta["labels"]), "input": str(path), **body}
+    result["report"] = predict_text(result)
+    return result

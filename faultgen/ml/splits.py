@@ -1,0 +1,192 @@
+"""Train/test splits that keep operating conditions apart (no leakage between them).
+
+Two runs at the same operating point share everything but the fault and the noise
+draw, so a split that puts them on both sides measures memory of the operating point
+as much as diagnosis. The default splits hold whole operating conditions out:
+
+``"speed"`` (default): held-out operating speeds
+    The input speeds are cut into *speed bins* (:func:`speed_bins`): every distinct
+    speed is a bin when there are at most :data:`MAX_LEVELS` of them (a dataset
+    sampled on a speed grid), otherwise :data:`N_BINS` bins of equal width between the
+    lowest and the highest speed. Bins are numbered in ascending speed ``0 .. n-1``;
+    the test set is every scenario in a bin ``i`` with ``i % 3 == 1`` and
+    ``0 < i < n - 1`` (every third bin, never the lowest or the highest one, so the
+    test speeds lie between training speeds: interpolation, not extrapolation). With
+    the 11 speeds 15, 17, .., 35 Hz of ``recipes/quick.toml`` the test speeds are 17, 23
+    and 29 Hz. Deterministic: no random number is drawn. Needs at least 3 bins.
+``"group"``: GroupKFold by operating condition
+    Group = (speed bin, torque level, noise level), each binned by the same rule as the
+    speed; ``GroupKFold(n_splits=min(5, groups))``, so a condition is never on both
+    sides of a fold. Scores are those of the pooled out-of-fold predictions.
+``"random"``: stratified random 25 % test split (seed 0)
+    Allowed for comparison; rows of one operating condition land on both sides, so its
+    scores are *optimistic* (flagged in the report and the JSON).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["SPLITS", "MAX_LEVELS", "N_BINS", "Fold", "Split", "levels", "speed_bins", "operating_groups",
+           "make_split"]
+
+SPLITS = ("speed", "group", "random")
+#: At most this many distinct values: each is its own bin.
+MAX_LEVELS = 24
+#: Otherwise this many bins of equal width.
+N_BINS = 12
+#: GroupKFold folds (at most).
+GROUP_FOLDS = 5
+#: Test fraction of the random split.
+RANDOM_TEST_FRACTION = 0.25
+
+
+@dataclass(frozen=True)
+class Fold:
+    """Row indices (positions) of one train/test split."""
+
+    train: np.ndarray
+    test: np.ndarray
+
+
+@dataclass(frozen=True)
+class Split:
+    """A split of a table: its folds and a description for reports.
+
+    Attributes
+    ----------
+    name : str
+        ``speed`` | ``group`` | ``random``.
+    folds : list of Fold
+        One fold (speed, random) or several (group).
+    optimistic : bool
+        True when rows of one operating condition can be on both sides (random).
+    detail : dict
+        JSON-ready description (held-out speeds, groups, folds).
+    """
+
+    name: str
+    folds: list
+    optimistic: bool
+    detail: dict = field(default_factory=dict)
+
+
+def levels(values, max_levels: int = MAX_LEVELS, n_bins: int = N_BINS) -> tuple[np.ndarray, list]:
+    """Integer bin codes of ``values`` (ascending) and the bins' (lo, hi) ranges.
+
+    Every distinct value (to 1e-9 relative) is a bin when there are at most
+    ``max_levels`` of them; otherwise ``n_bins`` equal-width bins over the finite range,
+    with ``+inf`` (no noise) a bin of its own above them.
+    """
+    v = np.asarray(values, dtype=float)
+    if np.isnan(v).any():
+        raise InputError("split: an operating value (speed, torque or snr) is NaN")
+    key = np.where(np.isfinite(v), np.round(v, 9), v)
+    distinct = np.unique(key)
+    if distinct.size <= max_levels:
+        codes = np.searchsorted(distinct, key)
+        return codes, [(float(d), float(d)) for d in distinct]
+    finite = np.isfinite(key)
+    lo, hi = float(key[finite].min()), float(key[finite].max())
+    edges = np.linspace(lo, hi, n_bins + 1)
+    codes = np.clip(np.digitize(key, edges[1:-1], right=False), 0, n_bins - 1)
+    ranges = [(float(a), float(b)) for a, b in zip(edges[:-1], edges[1:])]
+    extra = sorted(set(key[~finite].tolist()))
+    for k, x in enumerate(extra):
+        codes = np.where(key == x, n_bins + k, codes)
+        ranges.append((x, x))
+    used = np.unique(codes)  # renumber so that empty bins do not count
+    return np.searchsorted(used, codes), [ranges[u] for u in used]
+
+
+def speed_bins(speed_hz) -> tuple[np.ndarray, list]:
+    """Speed bin code of every row and the bins' (lo, hi) speeds, Hz (see module docstring)."""
+    return levels(speed_hz)
+
+
+def held_out_speed_bins(n_bins: int) -> list[int]:
+    """Indices of the test bins among ``n_bins`` ascending speed bins."""
+    return [i for i in range(n_bins) if i % 3 == 1 and 0 < i < n_bins - 1]
+
+
+def operating_groups(speed_hz, torque_nm, snr_db) -> np.ndarray:
+    """Operating-condition group of every row: (speed bin, torque level, noise level)."""
+    s, _ = speed_bins(speed_hz)
+    t, _ = levels(torque_nm)
+    n, _ = levels(snr_db)
+    combo = np.stack([s, t, n], axis=1)
+    _, codes = np.unique(combo, axis=0, return_inverse=True)
+    return codes.ravel()
+
+
+def _speed_split(table) -> Split:
+    codes, ranges = speed_bins(table["input_speed_hz"].to_numpy())
+    n = len(ranges)
+    test_bins = held_out_speed_bins(n)
+    if not test_bins:
+        raise InputError(f"split speed: the dataset has {n} speed bin(s) (distinct input speeds); "
+                         "held-out speeds need at least 3; use --split random or generate more speeds")
+    test = np.isin(codes, test_bins)
+    speeds = table["input_speed_hz"].to_numpy(dtype=float)
+    detail = {
+        "rule": "speed bins ascending, test = bins i with i % 3 == 1, never the lowest or highest bin",
+        "speed_bins": n,
+        "binning": "distinct speeds" if all(a == b for a, b in ranges) else f"{n} equal-width bins",
+        "test_speed_bins_hz": [list(ranges[i]) for i in test_bins],
+        "train_speeds_hz": sorted(set(np.round(speeds[~test], 9).tolist())),
+        "test_speeds_hz": sorted(set(np.round(speeds[test], 9).tolist())),
+    }
+    return Split("speed", [Fold(np.flatnonzero(~test), np.flatnonzero(test))], False, detail)
+
+
+def _group_split(table) -> Split:
+    from sklearn.model_selection import GroupKFold
+
+    groups = operating_groups(table["input_speed_hz"].to_numpy(), table["input_torque_nm"].to_numpy(),
+                              table["snr_db"].to_numpy())
+    n_groups = int(groups.max()) + 1 if len(groups) else 0
+    if n_groups < 2:
+        raise InputError(f"split group: the dataset has {n_groups} operating condition(s) "
+                         "(speed bin x torque x snr); GroupKFold needs at least 2")
+    k = min(GROUP_FOLDS, n_groups)
+    folds = [Fold(np.asarray(tr), np.asarray(te))
+             for tr, te in GroupKFold(n_splits=k).split(np.zeros(len(groups)), groups=groups)]
+    detail = {"rule": "GroupKFold over operating conditions (speed bin x torque level x snr level)",
+              "groups": n_groups, "folds": k}
+    return Split("group", folds, False, detail)
+
+
+def _random_split(table, y) -> Split:
+    from sklearn.model_selection import ShuffleSplit, StratifiedShuffleSplit
+
+    _, counts = np.unique(np.asarray(y).astype(str), return_counts=True)
+    X0 = np.zeros(len(y))
+    if counts.min() >= 2 and round(RANDOM_TEST_FRACTION * len(y)) >= len(counts):
+        tr, te = next(StratifiedShuffleSplit(1, test_size=RANDOM_TEST_FRACTION, random_state=0).split(X0, y))
+        how = "stratified"
+    else:
+        tr, te = next(ShuffleSplit(1, test_size=RANDOM_TEST_FRACTION, random_state=0).split(X0))
+        how = "unstratified (a class has < 2 rows)"
+    detail = {"rule": f"{how} random {RANDOM_TEST_FRACTION:.0%} test split, seed 0",
+              "warning": "rows of the same operating condition are on both sides: scores are optimistic"}
+    return Split("random", [Fold(np.sort(tr), np.sort(te))], True, detail)
+
+
+def make_split(table, split: str, y=None) -> Split:
+    """The :class:`Split` ``split`` of a features table (pandas DataFrame with the label columns).
+
+    Raises
+    ------
+    InputError
+        Unknown split name, or a dataset that cannot be split that way.
+    """
+    if split == "speed":
+        return _speed_split(table)
+    if split == "group":
+        return _group_split(table)
+    if split == "random":
+        return _random_split(table, y if y is not None else np.zeros(len(table)))
+    raise InputError(f"split {split!r}: allowed {' | '.join(SPLITS)}")

@@ -1,0 +1,206 @@
+"""A model directory on disk: ``model.joblib`` + ``model.json`` (+ report and figures).
+
+``model.joblib``
+    ``{"format", "pipeline", "features", "classes"}``: the fitted scikit-learn pipeline,
+    the ordered feature columns it takes and its classes (the target's values, in the
+    order of ``predict_proba``'s columns).
+``model.json``
+    Everything else, readable without Python: target, model, features, channels, the
+    :class:`~faultgen.features.FeatureConfig` the features were computed with, the machine
+    geometry (recipe sections ``[gear]`` and ``[bearing]``), the signals the model was
+    trained on (fs, record length, speed range), the provenance of the training data,
+    and the evaluation scores.
+
+A directory is replaced as a whole (written under a temporary name, then renamed), so
+a model directory is never half old, half new.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+
+__all__ = ["MODEL_FORMAT", "Model", "load_model", "write_model_dir", "feature_config_to_dict",
+           "feature_config_from_dict", "json_safe"]
+
+MODEL_FORMAT = 1
+MODEL_FILE = "model.joblib"
+META_FILE = "model.json"
+
+
+def json_safe(obj):
+    """Strict-JSON copy: numpy scalars to Python, non-finite floats to strings, tuples to lists."""
+    if hasattr(obj, "item") and callable(obj.item) and not isinstance(obj, (list, tuple, dict)):
+        try:
+            obj = obj.item()
+        except (TypeError, ValueError):
+            pass
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if hasattr(obj, "tolist"):
+        return json_safe(obj.tolist())
+    return obj
+
+
+def json_restore(obj):
+    """Inverse of :func:`json_safe` for ``"inf"``/``"-inf"``."""
+    if obj == "inf":
+        return math.inf
+    if obj == "-inf":
+        return -math.inf
+    if isinstance(obj, dict):
+        return {k: json_restore(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [json_restore(v) for v in obj]
+    return obj
+
+
+def feature_config_to_dict(cfg) -> dict:
+    """A :class:`FeatureConfig` as a JSON-ready dict."""
+    return json_safe(asdict(cfg))
+
+
+def feature_config_from_dict(doc: dict | None):
+    """The :class:`FeatureConfig` of a dict written by :func:`feature_config_to_dict` (lists -> tuples)."""
+    from ..features import FeatureConfig
+
+    if not doc:
+        return FeatureConfig()
+    known = {f.name for f in fields(FeatureConfig)}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise InputError(f"feature config: unknown keys {unknown} (written by a newer faultgen?)")
+
+    def tup(v):
+        return tuple(tup(x) for x in v) if isinstance(v, list) else v
+
+    return FeatureConfig(**{k: tup(json_restore(v)) for k, v in doc.items()})
+
+
+@dataclass(frozen=True)
+class Model:
+    """A loaded model directory.
+
+    Attributes
+    ----------
+    path : Path
+    pipeline : fitted scikit-learn estimator
+    features : list of str
+        Feature columns, in the pipeline's order.
+    classes : list
+        Class values, in the order of ``pipeline.predict_proba`` columns.
+    meta : dict
+        ``model.json``.
+    """
+
+    path: Path
+    pipeline: Any
+    features: list
+    classes: list
+    meta: dict
+
+    @property
+    def target(self) -> str:
+        return self.meta["target"]
+
+    @property
+    def channels(self) -> list:
+        return list(self.meta["channels"])
+
+    @property
+    def feature_config(self):
+        return feature_config_from_dict(self.meta.get("feature_config"))
+
+
+def load_model(model_dir) -> Model:
+    """Open a model directory written by :func:`faultgen.ml.train`.
+
+    Raises
+    ------
+    InputError
+        No such directory, or not a faultgen model directory (missing or unreadable
+        files, another format).
+    """
+    import joblib
+
+    path = Path(model_dir)
+    if not path.is_dir():
+        raise InputError(f"model {model_dir}: no such model directory")
+    meta_path, model_path = path / META_FILE, path / MODEL_FILE
+    if not meta_path.is_file() or not model_path.is_file():
+        raise InputError(f"model {model_dir}: not a faultgen model directory (needs {META_FILE} and "
+                         f"{MODEL_FILE}; train one with faultgen train DATASET_DIR)")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"model {model_dir}: unreadable {META_FILE} ({exc.__class__.__name__})") from None
+    if meta.get("format") != MODEL_FORMAT:
+        raise InputError(f"model {model_dir}: model format {meta.get('format')!r}; this faultgen reads "
+                         f"format {MODEL_FORMAT}")
+    try:
+        blob = joblib.load(model_path)
+    except Exception as exc:  # noqa: BLE001 - any unpickling failure is a bad model file
+        raise InputError(f"model {model_dir}: cannot load {MODEL_FILE} ({exc.__class__.__name__}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else ''})") from None
+    if not isinstance(blob, dict) or blob.get("format") != MODEL_FORMAT or blob.get("features") != meta["features"]:
+        raise InputError(f"model {model_dir}: {MODEL_FILE} and {META_FILE} do not belong together")
+    return Model(path=path, pipeline=blob["pipeline"], features=list(blob["features"]),
+                 classes=list(blob["classes"]), meta=json_restore(meta))
+
+
+def write_model_dir(out, pipeline, features: list, classes: list, meta: dict, extra_files) -> Path:
+    """Write a model directory atomically.
+
+    Parameters
+    ----------
+    out : path
+        The model directory: new, empty, or an existing model directory (replaced).
+    extra_files : callable(Path) -> None
+        Writes the report and figures into the temporary directory.
+
+    Raises
+    ------
+    InputError
+        ``out`` exists and is neither empty nor a model directory (nothing is written).
+    """
+    import joblib
+
+    out = Path(out)
+    if out.exists():
+        if not out.is_dir():
+            raise InputError(f"--out {out}: exists and is not a directory")
+        if any(out.iterdir()) and not (out / META_FILE).is_file():
+            raise InputError(f"--out {out}: a non-empty directory that is not a faultgen model directory; "
+                             "give a new or empty directory")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; a model directory is not
+    try:
+        joblib.dump({"format": MODEL_FORMAT, "pipeline": pipeline, "features": list(features),
+                     "classes": list(classes)}, tmp / MODEL_FILE, compress=3)
+        extra_files(tmp)
+        (tmp / META_FILE).write_text(json.dumps(json_safe(meta), indent=1) + "\n")
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, old / "d")
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out

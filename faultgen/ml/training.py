@@ -1,0 +1,242 @@
+""":func:`train`: evaluate a baseline classifier on a dataset without leakage, refit it, save it.
+
+The saved model is refit on every finished scenario of the dataset after the evaluation
+(the usual practice: the scores are those of the evaluation models, which never saw
+their test rows; the deployed model uses all the data, in particular all the operating
+speeds). Everything needed to compute its features for new signals is stored with it:
+the feature list, the :class:`~faultgen.features.FeatureConfig`, the machine geometry
+and the sampling of the training records.
+"""
+from __future__ import annotations
+
+import hashlib
+import platform
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .evaluation import check_target, decode_labels, encode_labels, evaluate, thread_limit
+from .models import MODELS, TARGETS, class_order, feature_columns, make_model
+from .splits import SPLITS
+
+__all__ = ["train", "dataset_feature_config", "model_geometry", "geometry_recipe"]
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def dataset_feature_config(info: dict):
+    """The FeatureConfig a dataset's features were computed with.
+
+    ``dataset.json`` key ``feature_config`` when the dataset records it, else the
+    default :class:`FeatureConfig` (what :func:`faultgen.dataset.generate` uses).
+    """
+    from .store import feature_config_from_dict
+
+    return feature_config_from_dict(info.get("feature_config"))
+
+
+def model_geometry(info: dict) -> dict:
+    """The machine geometry of a dataset: its recipe's ``[gear]`` and ``[bearing]`` sections."""
+    from .store import json_restore
+
+    recipe = json_restore(info["recipe"])
+    return {"gear": dict(recipe["gear"]), "bearing": dict(recipe["bearing"])}
+
+
+def geometry_recipe(geometry: dict, input_speed_hz: float | None = None):
+    """A Recipe of the stored geometry (other sections default), at an input speed."""
+    from ..recipe import recipe_from_dict
+
+    raw = {"gear": dict(geometry["gear"]), "bearing": dict(geometry["bearing"])}
+    if input_speed_hz is not None:
+        raw["operating"] = {"input_speed_hz": float(input_speed_hz)}
+    return recipe_from_dict(raw, source="model geometry")
+
+
+def _channels_of(features: list[str], channel_list: list[str], machine: dict, cfg) -> list[str]:
+    """The channels (names) whose features the model uses, in the dataset's order."""
+    from dataclasses import replace
+
+    from ..features import plan_features
+
+    prefixes = {f.split("__", 1)[0] for f in features}
+    plans = plan_features(channel_list, machine, replace(cfg, channels=tuple(channel_list), quantities=None))
+    return [p.channel for p in plans if p.prefix in prefixes]
+
+
+def _select_channels(features: list[str], channels, available: list[str]) -> list[str]:
+    if channels is None:
+        return features
+    channels = [channels] if isinstance(channels, str) else list(channels)
+    unknown = [c for c in channels if c not in available]
+    if unknown:
+        raise InputError(f"channels {unknown}: not channels of the dataset (it has {', '.join(available)})")
+    keep = {c.lower() for c in channels}
+    chosen = [f for f in features if f.split("__", 1)[0] in keep]
+    if not chosen:
+        raise InputError(f"channels {channels}: the dataset has no features of these channels")
+    return chosen
+
+
+def train(dir, target: str = "fault_type", split: str = "speed", out=None, model: str = "hgb", *,
+          channels=None, importance: bool = True, random_state: int = 0) -> dict:
+    """Train, evaluate and save a baseline fault classifier on a faultgen dataset.
+
+    Parameters
+    ----------
+    dir : path
+        Dataset directory (``faultgen generate``); its ``features.parquet`` is used.
+    target : {"fault_type", "fault_order", "fault_bearing"}
+    split : {"speed", "group", "random"}
+        Evaluation split (:mod:`faultgen.ml.splits`); ``random`` is reported optimistic.
+    out : path, optional
+        Model directory; default ``DIR/models/<target>-<model>``. Replaced if it holds
+        a model already.
+    model : {"hgb", "rf", "logreg"}
+        :mod:`faultgen.ml.models`.
+    channels : list of str, optional
+        Use only the features of these channels (e.g. ``["b1_ax_m_s2"]``: a model for one
+        accelerometer, to apply to measured signals that have only that one).
+    importance : bool
+        Grouped permutation importances in the report (a few seconds).
+    random_state : int
+        Seed of the models and permutations.
+
+    Returns
+    -------
+    dict
+        ``report`` (console text) and the JSON of ``faultgen train --json``: ``target``,
+        ``split``, ``model``, ``macro_f1``, ``balanced_accuracy``, ``accuracy``,
+        ``n_train``, ``n_test``, ``confusion_matrix`` (rows true, columns predicted),
+        ``labels``, ``per_class``, ``n_features``, ``n_classes``, ``chance_macro_f1``,
+        ``optimistic`` (True for the random split), ``split_detail``, ``folds``,
+        ``importance`` (top 15 kinds, top 10 channels), ``model_dir``, ``refit`` (rows
+        of the saved model), ``timing_s``.
+
+    Raises
+    ------
+    InputError
+        Not a (complete) dataset, unknown target/split/model, too few classes or
+        speeds for the split, a non-empty ``out`` that is not a model directory.
+    """
+    import sklearn
+
+    from .. import __version__
+    from ..dataset import load_dataset
+    from ..model.kinematics import machine_frequencies
+    from .report import confusion_figure, importance_figure, train_markdown, train_text
+    from .store import feature_config_to_dict, write_model_dir
+
+    t0 = time.perf_counter()
+    if target not in TARGETS:
+        raise InputError(f"--target {target!r}: allowed {' | '.join(TARGETS)}")
+    if split not in SPLITS:
+        raise InputError(f"--split {split!r}: allowed {' | '.join(SPLITS)}")
+    if model not in MODELS:
+        raise InputError(f"--model {model!r}: allowed {' | '.join(MODELS)}")
+    ds = load_dataset(dir)
+    table = ds.features
+    if len(table) == 0:
+        raise InputError(f"{dir}: the dataset has no finished scenario")
+    out = Path(out) if out is not None else Path(ds.path) / "models" / f"{target}-{model}"
+    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "model.json").is_file())):
+        raise InputError(f"--out {out}: exists and is not a faultgen model directory; give a new or empty one")
+    info = ds.info
+    available = ds.channels
+    feats = feature_columns(table)
+    feats = _select_channels(feats, channels, available)
+    X_all = table[feats].to_numpy(dtype=np.float64)
+    finite = np.isfinite(X_all)
+    never = [f for f, ok in zip(feats, finite.any(axis=0)) if not ok]
+    feats = [f for f, ok in zip(feats, finite.any(axis=0)) if ok]  # all-NaN columns teach nothing
+    sometimes_nan = [f for f, ok in zip(feats, finite[:, finite.any(axis=0)].all(axis=0)) if not ok]
+    y = check_target(table, target)
+
+    ev = evaluate(table, target, split, model, features=feats, importance=importance, random_state=random_state)
+
+    t_refit = time.perf_counter()
+    with thread_limit(len(table)):
+        final = make_model(model, random_state).fit(table[feats].to_numpy(dtype=np.float64),
+                                                    encode_labels(y, ev["labels"]))
+    classes = list(decode_labels(final.classes_, ev["labels"]))
+    t_refit = time.perf_counter() - t_refit
+
+    geometry = model_geometry(info)
+    cfg = dataset_feature_config(info)
+    speeds = table["input_speed_hz"].to_numpy(dtype=float)
+    machine = machine_frequencies(geometry_recipe(geometry), float(np.median(speeds)))
+    used_channels = _channels_of(feats, available, machine, cfg)
+    from ..features import feature_names
+
+    expected = set(feature_names(available, machine, cfg))
+    dataset_feats = set(feature_columns(table))
+    cfg_verified = expected == dataset_feats
+    param_cols = info.get("parameter_columns", [])
+    geometry_varies = [c for c in param_cols if c.startswith(("param__gear__", "param__bearing__"))]
+    prov = {
+        "dataset_path": str(Path(ds.path).resolve()),
+        "dataset_json_sha256": _sha256(Path(ds.path) / "dataset.json"),
+        "features_parquet_sha256": _sha256(Path(ds.path) / "features.parquet"),
+        "created": info.get("created"), "completed": info.get("completed"),
+        "plan_hash": info.get("plan_hash"), "recipe_fingerprint": info.get("recipe_fingerprint"),
+        "dataset_faultgen_version": info.get("faultgen_version"),
+        "dataset_schema_version": info.get("schema_version"),
+        "rows": int(len(table)), "scenarios": (info.get("counts") or {}).get("scenarios"),
+        "failed": (info.get("counts") or {}).get("failed"),
+        "class_counts": {str(c): int(np.sum(y == c)) for c in class_order(target, y)},
+    }
+    meta = {
+        "format": 1,
+        "target": target, "model_name": model, "model_description": MODELS[model],
+        "split": split, "random_state": random_state,
+        "classes": classes, "labels": ev["labels"],
+        "features": feats, "channels": used_channels,
+        "features_dropped_all_nan": never, "features_with_nan_in_training": sometimes_nan,
+        "feature_config": feature_config_to_dict(cfg),
+        "feature_config_source": "dataset.json" if info.get("feature_config") else "default FeatureConfig()",
+        "feature_config_verified": cfg_verified,
+        "geometry": geometry, "geometry_varies": geometry_varies,
+        "signals": {"fs_hz": info.get("fs_hz"), "duration_s": info.get("duration_s"),
+                    "n_samples": info.get("n_samples"), "speed_min_hz": float(speeds.min()),
+                    "speed_max_hz": float(speeds.max())},
+        "provenance": prov,
+        "faultgen_version": __version__, "sklearn_version": sklearn.__version__,
+        "numpy_version": np.__version__, "python_version": platform.python_version(),
+        "trained": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "refit": "all rows",
+        "model_dir": str(out),
+    }
+    public = {k: v for k, v in ev.items() if not k.startswith("_")}
+    if "importance" in public:
+        imp = public["importance"]
+        public["importance"] = {"method": imp["method"], "by_kind": imp["by_kind"][:15],
+                                "by_channel": imp["by_channel"][:10]}
+    meta["evaluation"] = public
+    figures = {"confusion": "confusion_matrix.png", "importance": "importance.png"}
+
+    def extra(tmp: Path):
+        confusion_figure(tmp / figures["confusion"], ev["confusion_matrix"], ev["labels"],
+                         f"{target}, {model}, split {split}: macro-F1 {ev['macro_f1']:.3f}")
+        if ev.get("importance"):
+            importance_figure(tmp / figures["importance"], ev["importance"])
+        (tmp / "report.md").write_text(train_markdown(ev, meta, figures))
+
+    write_model_dir(out, final, feats, classes, meta, extra)
+    result = dict(public)
+    result.update({"model_dir": str(out), "refit": {"rows": int(len(table)), "fit_time_s": t_refit},
+                   "feature_config_verified": cfg_verified, "timing_s": time.perf_counter() - t0})
+    text = train_text(ev, meta)
+    if not cfg_verified:
+        text += ("\nwarning: the dataset's feature columns are not those of the stored FeatureConfig; "
+                 "predictions on signals may be refused")
+    result["report"] = text
+    return result
