@@ -15,7 +15,6 @@ within the usual 1e8–2e9 N/m.
 """
 from __future__ import annotations
 
-import math
 import re
 
 import numpy as np

@@ -7,8 +7,6 @@ happened. ``--json`` prints one JSON document on stdout and nothing else there.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 import traceback
 from pathlib import Path
@@ -26,20 +24,10 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{self.prog}: {message}")
 
 
-def _json_safe(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if hasattr(obj, "item") and callable(obj.item):
-        return _json_safe(obj.item())
-    return obj
-
-
 def _print_json(doc) -> None:
-    sys.stdout.write(json.dumps(_json_safe(doc), indent=2) + "\n")
+    from .storage import dumps
+
+    sys.stdout.write(dumps(doc, indent=2) + "\n")
 
 
 def _load(args):
@@ -114,16 +102,20 @@ def cmd_simulate(args) -> int:
         raise InputError(f"--out {args.out}: allowed a path ending in .parquet")
     if out.exists() and out.is_dir():
         raise InputError(f"--out {args.out}: is a directory; allowed a .parquet file path")
-    progress = None
+    bar = None
     if not args.quiet and sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(total=100, unit="%", desc="simulate", leave=False)
 
-        def progress(frac):
+    def progress(frac):
+        if bar is not None:
             bar.n = int(100 * frac)
             bar.refresh()
+
     signals = simulate(recipe, progress=progress)
+    if bar is not None:
+        bar.close()
     signals.to_parquet(out)
     info = signals.metadata["solver"]
     print(f"wrote {out} ({signals.n_samples} samples x {len(signals.channels)} channels at "

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
+
+from .storage import dumps, json_restore, write_parquet_atomic
 
 SCHEMA_VERSION = 1
 METADATA_KEY = b"faultgen"
@@ -99,7 +100,6 @@ class Signals:
         ``fs_hz`` and ``schema_version`` added.
         """
         import pyarrow as pa
-        import pyarrow.parquet as pq
 
         path = Path(path)
         arrays = [pa.array(self.time_s, type=pa.float64())]
@@ -111,17 +111,8 @@ class Signals:
         meta["fs_hz"] = float(self.fs_hz)
         meta.setdefault("schema_version", SCHEMA_VERSION)
         table = pa.Table.from_arrays(arrays, names=names)
-        table = table.replace_schema_metadata({METADATA_KEY: json.dumps(meta, default=_json_default)})
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        os.close(fd)
-        try:
-            pq.write_table(table, tmp, compression="zstd")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        table = table.replace_schema_metadata({METADATA_KEY: dumps(meta)})
+        write_parquet_atomic(table, path)
         return path
 
     @classmethod
@@ -131,7 +122,7 @@ class Signals:
 
         table = pq.read_table(path)
         raw = (table.schema.metadata or {}).get(METADATA_KEY)
-        meta = json.loads(raw) if raw else {}
+        meta = json_restore(json.loads(raw)) if raw else {}
         names = [n for n in table.column_names if n != "time_s"]
         channels = {n: table.column(n).to_numpy() for n in names}
         fs = meta.get("fs_hz")
@@ -139,13 +130,3 @@ class Signals:
             t = table.column("time_s").to_numpy()
             fs = 1.0 / float(np.median(np.diff(t)))
         return cls(channels=channels, fs_hz=float(fs), metadata=meta)
-
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Mapping):
-        return dict(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

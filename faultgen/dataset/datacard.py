@@ -1,9 +1,8 @@
 """The data card ``DIR/README.md`` of a dataset: what was simulated, labels, splits, how to load."""
 from __future__ import annotations
 
-import json
 
-from . import writer as w
+from ..storage import dumps
 
 __all__ = ["render_datacard"]
 
@@ -18,7 +17,7 @@ def _space_lines(sampling: dict) -> str:
     space = sampling.get("space") or {}
     if not space:
         return "  (empty space: every scenario is the base recipe with its own seed)"
-    return "\n".join(f"  - `{k}` = `{json.dumps(w.json_safe(v), default=w.json_default)}`" for k, v in space.items())
+    return "\n".join(f"  - `{k}` = `{dumps(v)}`" for k, v in space.items())
 
 
 def render_datacard(info: dict, scenarios_table=None) -> str:
@@ -56,7 +55,7 @@ simulation, not an annotation.
 - sampling: method `{sampling['method']}`, seed {sampling['seed']}; space:
 {_space_lines(sampling)}
 - every run: {dur_text} kept after {info['settle_s']} s of discarded start-up, sampled at {fs_text};
-  trustworthy up to {info['band_limit_hz']} Hz (0.4 fs); input torque
+  trustworthy up to {info['band_limit_hz']} Hz (`faultgen.simulation.band_limit_hz`); input torque
   {r['operating']['input_torque_nm']:g} N m unless sampled
 - noise: white Gaussian sensor noise per channel at the scenario's `snr_db` ({noise_line})
 - features: {info['n_features']} per run (spectral lines, envelope, sidebands, order bands,

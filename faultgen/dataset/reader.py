@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..simulation import band_limit_hz
+from ..storage import atomic_write_text, dumps, json_restore, write_parquet_atomic
 from . import writer as w
 from .sampler import param_column
 
@@ -84,8 +86,8 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
     n_signal_rows = sum(pq.read_metadata(p).num_rows for p in signal_parts)
     if n_signal_rows != len(ok_ids):
         raise RuntimeError(f"consolidate: {n_signal_rows} signal rows for {len(ok_ids)} finished scenarios")
-    w.write_parquet_atomic(scen, dd.root / "scenarios.parquet")
-    w.write_parquet_atomic(feats, dd.root / "features.parquet")
+    write_parquet_atomic(scen, dd.root / "scenarios.parquet")
+    write_parquet_atomic(feats, dd.root / "features.parquet")
     recipes = [r for _, r in pairs]
     fs = _uniform(r["simulation.fs_hz"] for r in recipes)
     duration = _uniform(r["simulation.duration_s"] for r in recipes)
@@ -104,7 +106,7 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
         "duration_s": duration,
         "settle_s": _uniform(r["simulation.settle_s"] for r in recipes),
         "n_samples": None if fs is None or duration is None else int(round(fs * duration)),
-        "band_limit_hz": None if fs is None else 0.4 * fs,
+        "band_limit_hz": _uniform(band_limit_hz(r) for r in recipes),
         "teeth": _uniform(tuple(r["gear.teeth"]) for r in recipes),
         "systems": len({r.system_fingerprint() for r in recipes}),
         "channels": w.channel_units(names),
@@ -119,8 +121,8 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
         "generation": generation,
     }
     info["size_bytes"] = w.disk_size_bytes(dd.root) - (w.disk_size_bytes(dd.parts) if dd.parts.exists() else 0)
-    w.atomic_write_text(dd.root / "README.md", render_datacard(info, scen))
-    w.atomic_write_text(dd.info_path, json.dumps(w.json_safe(info), indent=1, default=w.json_default) + "\n")
+    atomic_write_text(dd.root / "README.md", render_datacard(info, scen))
+    atomic_write_text(dd.info_path, dumps(info, indent=1) + "\n")
     dd.finish()
     return info
 
@@ -166,7 +168,7 @@ class Dataset:
 
             raw = json.loads(json.dumps(self.info["recipe"]))
             raw["sampling"]["space"] = {}
-            self._base = recipe_from_dict(w.json_restore(raw))
+            self._base = recipe_from_dict(json_restore(raw))
         return self._base
 
     def scenario_overrides(self, scenario_id: int) -> dict:

@@ -24,10 +24,10 @@ import sys
 import time
 from collections import Counter
 from datetime import datetime, timezone
-from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Iterable, Mapping
 
 from ..errors import InputError
+from ..storage import dumps
 from . import writer as w
 from .sampler import Scenario, plan_scenarios
 
@@ -171,8 +171,7 @@ def chunk_plan(pairs, chunk_size: int | None = None) -> tuple[list[list[int]], i
 def _plan_hash(scenarios: list[Scenario], chunks: list[list[int]]) -> str:
     h = hashlib.sha256()
     for s in scenarios:
-        h.update(json.dumps([s.scenario_id, s.seed, w.json_safe(dict(s.overrides))], sort_keys=True,
-                            default=w.json_default).encode())
+        h.update(dumps([s.scenario_id, s.seed, dict(s.overrides)], sort_keys=True).encode())
     h.update(json.dumps(chunks).encode())
     return h.hexdigest()[:16]
 

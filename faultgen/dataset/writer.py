@@ -28,19 +28,18 @@ from __future__ import annotations
 
 import io
 import json
-import math
 import os
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
 from ..errors import InputError
+from ..storage import atomic_write_bytes, atomic_write_text, dumps, is_temporary, json_restore
 
 __all__ = ["LABEL_COLUMNS", "DatasetDir", "label_schema", "features_table", "signals_table",
-           "table_to_parquet_bytes", "table_to_ipc_bytes", "scenarios_table", "atomic_write_bytes", "json_default"]
+           "table_to_parquet_bytes", "table_to_ipc_bytes", "scenarios_table", "atomic_write_bytes"]
 
 DATASET_SCHEMA_VERSION = 1
 LABEL_COLUMNS = ("fault_type", "fault_bearing", "fault_order", "fault_amplitude_m", "input_speed_hz",
@@ -67,44 +66,6 @@ def label_schema():
 def _label_arrays(labels: list[Mapping]) -> list:
     pa = _pa()
     return [pa.array([row[f.name] for row in labels], type=f.type) for f in label_schema()]
-
-
-def json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Mapping):
-        return dict(obj)
-    if isinstance(obj, tuple):
-        return list(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-def json_safe(obj):
-    """Replace non-finite floats (``inf`` = no noise) by strings for strict JSON."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    if isinstance(obj, Mapping):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return json_safe(obj.item())
-    return obj
-
-
-def json_restore(obj):
-    """Inverse of :func:`json_safe` for the values faultgen writes."""
-    if obj == "inf":
-        return math.inf
-    if obj == "-inf":
-        return -math.inf
-    if isinstance(obj, dict):
-        return {k: json_restore(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [json_restore(v) for v in obj]
-    return obj
 
 
 # --------------------------------------------------------------------------- tables
@@ -201,41 +162,6 @@ def scenarios_table(rows: list[Mapping], param_keys: list[str], param_kinds: Map
     return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
 
 
-# --------------------------------------------------------------------------- atomic files
-def _file_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-_FILE_MODE = _file_mode()
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to a hidden temporary file beside ``path``, fsync it, rename it to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.fchmod(fd, _FILE_MODE)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def _is_tmp(name: str) -> bool:
-    return name.startswith(".") and name.endswith(".tmp")
-
-
 # --------------------------------------------------------------------------- the directory
 class DatasetDir:
     """Paths and state of a dataset directory."""
@@ -264,7 +190,7 @@ class DatasetDir:
         """Files under the directory but temporaries (empty sub-directories do not count)."""
         if not self.root.exists():
             return []
-        return [p for p in self.root.rglob("*") if not _is_tmp(p.name) and not p.is_dir()]
+        return [p for p in self.root.rglob("*") if not is_temporary(p.name) and not p.is_dir()]
 
     def is_complete(self) -> bool:
         return self.info_path.is_file()
@@ -291,7 +217,7 @@ class DatasetDir:
         for d in (self.root, self.parts, self.scen_parts, self.feat_parts, self.signals):
             if d.is_dir():
                 for p in d.iterdir():
-                    if _is_tmp(p.name) and p.is_file():
+                    if is_temporary(p.name) and p.is_file():
                         p.unlink()
                         count += 1
         return count
@@ -336,7 +262,7 @@ class DatasetDir:
         self.feat_parts.mkdir(parents=True, exist_ok=True)
         self.signals.mkdir(parents=True, exist_ok=True)
         if not self.plan_path.exists():
-            atomic_write_text(self.plan_path, json.dumps(json_safe(plan_doc), indent=1, default=json_default))
+            atomic_write_text(self.plan_path, dumps(plan_doc, indent=1))
 
     def write_chunk(self, k: int, scenarios_bytes: bytes, features_bytes: bytes | None,
                     signals_bytes: bytes | None) -> None:
@@ -379,14 +305,6 @@ def read_tables(paths: Iterable[Path]):
     else:
         table = pa.concat_tables(tables, promote_options="default")
     return table.sort_by("scenario_id").combine_chunks()
-
-
-def write_parquet_atomic(table, path: Path, **kwargs) -> None:
-    import pyarrow.parquet as pq
-
-    buf = io.BytesIO()
-    pq.write_table(table, buf, compression="zstd", **kwargs)
-    atomic_write_bytes(path, buf.getvalue())
 
 
 def disk_size_bytes(root: Path) -> int:

@@ -144,7 +144,7 @@ def train_markdown(ev: dict, meta: dict, figures: dict) -> str:
               f"- Trained on records of {meta['signals']['duration_s']} s at {meta['signals']['fs_hz']} Hz, input "
               f"speeds {meta['signals']['speed_min_hz']:g}-{meta['signals']['speed_max_hz']:g} Hz; "
               f"teeth {meta['geometry']['gear']['teeth']}, {meta['geometry']['bearing']['ball_count']} balls.",
-              f"- Files: `model.joblib` (the fitted pipeline), `model.json` (feature list, FeatureConfig, "
+              "- Files: `model.joblib` (the fitted pipeline), `model.json` (feature list, FeatureConfig, "
               "machine geometry, provenance, these scores).", ""]
     fs = meta["signals"]["fs_hz"]
     chans = meta["channels"]

@@ -17,7 +17,6 @@ a model directory is never half old, half new.
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import tempfile
@@ -26,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..storage import json_restore, json_safe
 
 __all__ = ["MODEL_FORMAT", "Model", "load_model", "write_model_dir", "feature_config_to_dict",
            "feature_config_from_dict", "json_safe"]
@@ -33,37 +33,6 @@ __all__ = ["MODEL_FORMAT", "Model", "load_model", "write_model_dir", "feature_co
 MODEL_FORMAT = 1
 MODEL_FILE = "model.joblib"
 META_FILE = "model.json"
-
-
-def json_safe(obj):
-    """Strict-JSON copy: numpy scalars to Python, non-finite floats to strings, tuples to lists."""
-    if hasattr(obj, "item") and callable(obj.item) and not isinstance(obj, (list, tuple, dict)):
-        try:
-            obj = obj.item()
-        except (TypeError, ValueError):
-            pass
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    if isinstance(obj, dict):
-        return {str(k): json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return json_safe(obj.tolist())
-    return obj
-
-
-def json_restore(obj):
-    """Inverse of :func:`json_safe` for ``"inf"``/``"-inf"``."""
-    if obj == "inf":
-        return math.inf
-    if obj == "-inf":
-        return -math.inf
-    if isinstance(obj, dict):
-        return {k: json_restore(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [json_restore(v) for v in obj]
-    return obj
 
 
 def feature_config_to_dict(cfg) -> dict:

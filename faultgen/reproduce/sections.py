@@ -233,7 +233,7 @@ def fig5(ctx: Context) -> Section:
               f"{sp.bin_hz:.3g} Hz bins")
     fb = ctx.save(fig, "fig5b_zoom_0-35hz.png")
 
-    st = [Statement.from_line("fig5.feng", "Fig. 5a", f"gear mesh frequency Feng = 520 Hz in the B1 spectrum",
+    st = [Statement.from_line("fig5.feng", "Fig. 5a", "gear mesh frequency Feng = 520 Hz in the B1 spectrum",
                               check_line(sp, th["feng"]), key=True, note="theory Feng = z1 fi = 26 × 20 Hz",
                               **_um())]
     st.append(Statement(

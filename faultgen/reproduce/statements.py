@@ -29,9 +29,8 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-import numpy as np
-
 from ..features.spectra import AmplitudeSpectrum, measure_lines
+from ..storage import json_safe
 
 __all__ = ["Statement", "LineCheck", "check_line", "MIN_SNR_DB", "MIN_HEALTHY_RATIO", "window_hz",
            "statements_json"]
@@ -201,21 +200,7 @@ class Statement:
 
     def to_dict(self) -> dict:
         d = asdict(self)
-        return {k: _plain(v) for k, v in d.items()}
-
-
-def _plain(v):
-    if isinstance(v, (np.floating, np.integer)):
-        v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
-    if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return [_plain(x) for x in v.tolist()]
-    return v
+        return json_safe(d)
 
 
 def statements_json(statements) -> list[dict]:

@@ -1,7 +1,6 @@
 """Dataset generation: determinism across workers and backends, failures, refusals, resume, reading."""
 import json
 import math
-import os
 import re
 import sys
 import types
@@ -15,7 +14,6 @@ import pytest
 from faultgen.dataset import generate, inspect_dataset, load_dataset, runner
 from faultgen.dataset.sampler import plan_scenarios
 from faultgen.errors import InputError
-from faultgen.recipe import load_recipe
 from faultgen.signals import channel_names
 
 LABELS = ["fault_type", "fault_bearing", "fault_order", "fault_amplitude_m", "input_speed_hz",

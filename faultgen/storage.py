@@ -1,0 +1,101 @@
+"""Strict JSON and atomic files: the one place every writer of faultgen goes through.
+
+* :func:`json_safe` / :func:`json_restore` — JSON has no ``inf`` (``noise.snr_db
+  = inf`` means "no noise"), so non-finite floats travel as the strings
+  ``"inf"``/``"-inf"`` (NaN as ``null``); numpy scalars and arrays become
+  Python numbers and lists, tuples become lists.
+* :func:`atomic_write_bytes` — a hidden temporary file beside the target,
+  fsynced, then renamed over it: readers see the old file or the new one, never
+  half of one, and a killed process leaves at most a ``.*.tmp`` file.
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+__all__ = ["json_safe", "json_restore", "dumps", "atomic_write_bytes", "atomic_write_text",
+           "write_parquet_atomic", "is_temporary"]
+
+
+
+def json_safe(obj: Any) -> Any:
+    """A strict-JSON copy of ``obj`` (see the module docstring)."""
+    if isinstance(obj, np.ndarray):
+        return [json_safe(v) for v in obj.tolist()]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    if isinstance(obj, Mapping):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
+
+
+def json_restore(obj: Any) -> Any:
+    """Inverse of :func:`json_safe` for the values faultgen writes (``"inf"`` → ``inf``)."""
+    if obj == "inf":
+        return math.inf
+    if obj == "-inf":
+        return -math.inf
+    if isinstance(obj, dict):
+        return {k: json_restore(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [json_restore(v) for v in obj]
+    return obj
+
+
+def dumps(obj: Any, **kwargs) -> str:
+    """``json.dumps`` of :func:`json_safe` (strict: no NaN or Infinity tokens)."""
+    return json.dumps(json_safe(obj), allow_nan=False, **kwargs)
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())  # what open() would give; mkstemp makes it private
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def write_parquet_atomic(table, path: str | os.PathLike, **kwargs) -> Path:
+    """Write a pyarrow Table as zstd Parquet, atomically."""
+    import pyarrow.parquet as pq
+
+    buf = io.BytesIO()
+    pq.write_table(table, buf, compression=kwargs.pop("compression", "zstd"), **kwargs)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def is_temporary(name: str) -> bool:
+    """Whether a file name is one of :func:`atomic_write_bytes`'s temporary files."""
+    return name.startswith(".") and name.endswith(".tmp")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
