@@ -452,13 +452,25 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, parsed
 
 
+#: the recipes shipped with the package (``recipes/`` of a source checkout links here)
+RECIPE_DIR = Path(__file__).resolve().parent / "recipes"
+
+
+def shipped_recipe(name: str) -> Path | None:
+    """Path of a shipped recipe by name (``"paper"``, ``"unity.toml"``), or None."""
+    stem = Path(name).name.removesuffix(".toml")
+    path = RECIPE_DIR / f"{stem}.toml"
+    return path if path.is_file() else None
+
+
 def load_recipe(path: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Recipe:
     """Read a TOML recipe, apply overrides and validate it.
 
     Parameters
     ----------
     path : str or Path
-        The TOML file.
+        The TOML file, or the name of a shipped recipe (``paper``, ``unity``,
+        ``quick``, ``waviness_sweep``) when no such file exists.
     overrides : mapping or iterable of str, optional
         ``{"fault.order": 9}`` or ``["fault.order=9", ...]`` (TOML value syntax).
 
@@ -475,6 +487,8 @@ def load_recipe(path: str | Path, overrides: Mapping[str, Any] | Iterable[str] |
         allowed).
     """
     path = Path(path)
+    if not path.exists() and shipped_recipe(str(path)) is not None and path.parent == Path("."):
+        path = shipped_recipe(str(path))
     try:
         text = path.read_text()
     except FileNotFoundError:

@@ -32,17 +32,13 @@ KEPT_CHANNELS = ("b1_x_m", "b1_y_m", "b1_z_m", "b1_radial_force_n", "b1_axial_fo
 
 
 def recipe_file(name: str) -> Path:
-    """Path of a shipped recipe (``"paper"`` → ``recipes/paper.toml``).
+    """Path of a shipped recipe (``"paper"`` → ``faultgen/recipes/paper.toml``)."""
+    from ..recipe import shipped_recipe
 
-    Looked up in the installed package (``faultgen/recipes/``) and, for a source
-    checkout, in ``recipes/`` beside the package.
-    """
-    here = Path(__file__).resolve().parent.parent
-    for folder in (here / "recipes", here.parent / "recipes"):
-        path = folder / f"{name}.toml"
-        if path.is_file():
-            return path
-    raise InputError(f"reproduce: recipe {name!r} not found in {here / 'recipes'} or {here.parent / 'recipes'}")
+    path = shipped_recipe(name)
+    if path is None:
+        raise InputError(f"reproduce: no shipped recipe {name!r}")
+    return path
 
 
 @dataclass(frozen=True)
