@@ -192,7 +192,8 @@ def cmd_inspect(args) -> int:
 def cmd_train(args) -> int:
     from .ml import train
 
-    result = train(args.dir, target=args.target, split=args.split, out=args.out, model=args.model)
+    result = train(args.dir, target=args.target, split=args.split, out=args.out, model=args.model,
+                   channels=args.channel or None, importance=not args.no_importance)
     if args.json:
         _print_json({k: v for k, v in result.items() if k != "report"})
     else:
@@ -285,6 +286,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--split", default="speed", choices=["speed", "group", "random"])
     p.add_argument("--model", default="hgb", choices=["hgb", "rf", "logreg"])
     p.add_argument("--out", default=None, help="model directory (default DIR/models/<target>-<model>)")
+    p.add_argument("--channel", action="append", default=[], metavar="CHANNEL",
+                   help="train on the features of this channel only (repeatable), e.g. b1_ax_m_s2 for one "
+                        "accelerometer")
+    p.add_argument("--no-importance", action="store_true", help="skip the permutation importance")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_train)
 

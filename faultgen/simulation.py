@@ -406,7 +406,7 @@ def add_noise(channels: dict, snr_db: float, rng: np.random.Generator) -> dict:
     out = {}
     for name, x in channels.items():
         sigma = math.sqrt(float(np.var(x)) / 10 ** (snr_db / 10))
-        out[name] = x + rng.normal(0.0, sigma, size=x.shape)
+        out[name] = x + sigma * rng.standard_normal(x.shape, dtype=np.float32)
     return out
 
 

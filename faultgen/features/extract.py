@@ -337,7 +337,7 @@ def _channel_features(x: np.ndarray, fs: float, plan: ChannelPlan, cfg: FeatureC
     if plan.lines.mesh_hz is not None:
         sb = sideband_indicators(spec, plan.lines.mesh_hz, plan.lines.hypotheses,
                                  k_max=cfg.sideband_orders, tolerance_bins=cfg.tolerance_bins,
-                                 tolerance_pct=cfg.tolerance_pct)
+                                 tolerance_pct=cfg.tolerance_pct, exclude_hz=plan.lines.sideband_exclusions)
         values += [sb[h] for h in plan.lines.hypotheses]
     e = np.asarray(cfg.order_band_edges) * shaft_hz
     values += band_rms(spec, e[:-1], e[1:]).tolist()

@@ -100,12 +100,40 @@ class ChannelLines:
         ``Feng +- k fd``.
     mesh_hz : float or None
         Mesh frequency, Hz (None when the machine has none).
+    sideband_exclusions : dict of str to tuple of float
+        Per hypothesis, frequencies whose sidebands are left out of its indicator:
+        the lines a healthy machine has anyway (:func:`healthy_lines_hz`), so that a
+        sideband ``Feng +- k fd`` falling on one of them (with Z = 10 and 18 teeth,
+        ``Feng - 2 fd`` of inner l = 9 is exactly ``2 Z fc``) does not count. The
+        ball-pass hypothesis, whose sidebands are those lines, excludes nothing.
     """
 
     rate: tuple
     spectrum: tuple
     hypotheses: dict = field(default_factory=dict)
     mesh_hz: float | None = None
+    sideband_exclusions: dict = field(default_factory=dict)
+
+
+def healthy_lines_hz(machine: dict, mesh_harmonics: int = 3, pass_harmonics: int = 6) -> tuple:
+    """Lines of the healthy machine: ``n Feng +- k Z fc`` of both shafts' bearings, Hz.
+
+    ``n = 0..mesh_harmonics``, ``k = 0..pass_harmonics`` (positive frequencies only):
+    the mesh harmonics, the ball-pass harmonics and their intermodulation, which
+    perfect bearings and gears produce (PHYSICS.md §4.4, §8.1). From the
+    kinematics only, never from a label.
+    """
+    feng = machine.get("mesh_hz") or 0.0
+    passes = {abs(float(b["ball_pass_outer_hz"])) for b in (machine.get("bearings") or {}).values()}
+    out = set()
+    for n in range(mesh_harmonics + 1):
+        for zfc in passes or {0.0}:
+            for k in range(pass_harmonics + 1):
+                for sign in (-1, 1):
+                    f = abs(n * feng + sign * k * zfc)
+                    if f > 0:
+                        out.add(round(f, 9))
+    return tuple(sorted(out))
 
 
 def bearing_of_channel(channel: str) -> str | None:
@@ -255,6 +283,8 @@ def channel_lines(machine: dict, bearing: str | None, *, other_shaft: bool = Fal
         lines, hyp = bearing_lines(machine, b, inner_orders, outer_orders, ball_orders, harmonics)
         rate.extend(lines)
         hypotheses.update(hyp)
+    healthy = healthy_lines_hz(machine)
+    exclusions = {name: (() if name.startswith("bpfo_") else healthy) for name in hypotheses}
 
     spectrum = []
     if feng is not None:
@@ -267,7 +297,7 @@ def channel_lines(machine: dict, bearing: str | None, *, other_shaft: bool = Fal
     names = [ln.name for ln in spectrum]
     if len(set(names)) != len(names):   # cannot happen with the names above
         raise AssertionError(f"duplicate line names: {names}")
-    return ChannelLines(tuple(rate), tuple(spectrum), hypotheses, feng)
+    return ChannelLines(tuple(rate), tuple(spectrum), hypotheses, feng, exclusions)
 
 
 def max_rate_hz(lines: ChannelLines) -> float:

@@ -7,7 +7,9 @@ bearing compliance (rate ``Z fc``, parametric) puts sidebands at ``Feng +- k fd`
     SB = 10 log10( sum_j sum_{k=1..K} [A(Feng + k fd_j)**2 + A(|Feng - k fd_j|)**2] / A(Feng)**2 )
 
 in dB relative to the mesh line, ``A`` the interpolated Hann line amplitudes searched
-within the line tolerance. Closed forms (tested):
+within the line tolerance. Sidebands within the tolerance of an excluded frequency
+(``exclude_hz``: lines the healthy machine has anyway) are left out of the sum.
+Closed forms (tested):
 
 * amplitude modulation ``a (1 + m cos 2 pi fd t) cos 2 pi Feng t``: ``10 log10(m**2 / 2)``;
 * phase modulation ``a cos(2 pi Feng t + beta sin 2 pi fd t)``:
@@ -32,7 +34,7 @@ def sideband_positions_hz(carrier_hz: float, modulation_hz, k_max: int = 3) -> n
 
 def sideband_indicators(spectrum: AmplitudeSpectrum, carrier_hz: float, hypotheses: dict, *,
                         k_max: int = 3, tolerance_bins: float = 1.0,
-                        tolerance_pct: float = 0.0) -> dict:
+                        tolerance_pct: float = 0.0, exclude_hz: dict | None = None) -> dict:
     """Sideband energy relative to the carrier line, dB, for each hypothesis.
 
     Parameters
@@ -47,28 +49,40 @@ def sideband_indicators(spectrum: AmplitudeSpectrum, carrier_hz: float, hypothes
         Sideband orders ``k = 1..k_max``.
     tolerance_bins, tolerance_pct : float
         Search half-width: ``max(tolerance_bins * df, tolerance_pct / 100 * k fd)``.
+    exclude_hz : dict of str to sequence of float, optional
+        Per hypothesis, frequencies whose coinciding sidebands are left out.
 
     Returns
     -------
     dict of str to float
         dB re the carrier line; NaN for a hypothesis whose ``Feng + k_max fd`` lies
-        above the Nyquist frequency.
+        above the Nyquist frequency. A hypothesis all of whose sidebands are
+        excluded keeps them all (an outer race's fd is the ball pass Z fc itself).
     """
     names = list(hypotheses)
     if not names:
         return {}
     df = spectrum.bin_hz
-    pos, hw, owner = [float(carrier_hz)], [tolerance_bins * df], [-1]
+    exclude_hz = exclude_hz or {}
+    pos, hw, owner, keep = [float(carrier_hz)], [tolerance_bins * df], [-1], [True]
     k = np.arange(1, int(k_max) + 1, dtype=float)
     for i, name in enumerate(names):
         fd = np.asarray(hypotheses[name], dtype=float)
         p = sideband_positions_hz(carrier_hz, fd, k_max)
         slip = np.tile((k[None, :] * fd[:, None]).ravel(), 2)
+        width = np.maximum(tolerance_bins * df, tolerance_pct / 100.0 * slip)
+        ex = np.asarray(exclude_hz.get(name, ()), dtype=float)
+        if ex.size:
+            gap = np.abs(np.abs(p)[:, None] - ex[None, :]).min(axis=1)
+            keep.extend(gap > width + tolerance_bins * df)
+        else:
+            keep.extend([True] * p.shape[0])
         pos.extend(p)
-        hw.extend(np.maximum(tolerance_bins * df, tolerance_pct / 100.0 * slip))
+        hw.extend(width)
         owner.extend([i] * p.shape[0])
     meas = measure_lines(spectrum, np.asarray(pos), np.asarray(hw), floor=False)
     owner = np.asarray(owner)
+    keep = np.asarray(keep)
     amp = meas.amplitude
     carrier_power = amp[0] ** 2
     tiny = np.finfo(float).tiny
@@ -77,6 +91,9 @@ def sideband_indicators(spectrum: AmplitudeSpectrum, carrier_hz: float, hypothes
         a = amp[owner == i]
         if np.any(np.isnan(a)):
             out[name] = float("nan")
-        else:
-            out[name] = float(10.0 * np.log10((np.dot(a, a) + tiny) / (carrier_power + tiny)))
+            continue
+        kept = keep[owner == i]
+        if kept.any():  # all excluded (outer race: fd = Z fc): the indicator is the ball-pass one
+            a = a[kept]
+        out[name] = float(10.0 * np.log10((np.dot(a, a) + tiny) / (carrier_power + tiny)))
     return out

@@ -55,3 +55,18 @@ def test_sidebands_above_nyquist_are_nan():
     x = np.cos(2 * np.pi * FENG * t_s())
     sb = sideband_indicators(amplitude_spectrum(x, FS), FENG, {"far": (1600.0,), "near": (10.0,)})
     assert math.isnan(sb["far"]) and np.isfinite(sb["near"])
+
+
+def test_sidebands_on_healthy_lines_are_excluded():
+    """A line of the healthy machine at Feng - 2 fd (with Z = 10, 18 teeth: 2 Z fc) must not
+    count as a sideband: with it excluded, the AM closed form m²/2 comes back."""
+    feng, fd, m = 360.0, 97.856, 0.1
+    healthy_line = feng - 2 * fd
+    t = t_s()
+    x = (1 + m * np.cos(2 * np.pi * fd * t)) * np.cos(2 * np.pi * feng * t) \
+        + 0.5 * np.cos(2 * np.pi * healthy_line * t)
+    spec = amplitude_spectrum(x, FS)
+    polluted = sideband_indicators(spec, feng, {"h": (fd,)})["h"]
+    clean = sideband_indicators(spec, feng, {"h": (fd,)}, exclude_hz={"h": (healthy_line,)})["h"]
+    assert clean == pytest.approx(10 * math.log10(m ** 2 / 2), abs=0.05)
+    assert polluted > clean + 10
