@@ -11,7 +11,7 @@ The public API (names are imported lazily, so ``import faultgen`` stays fast)::
 """
 from importlib import import_module
 
-from ._numba_cache import configure as _configure_numba_cache
+from ._numba import configure as _configure_numba_cache
 
 __version__ = "0.1.0"
 _configure_numba_cache()

@@ -1,7 +1,7 @@
 """Fit parameters the paper leaves unstated to target natural frequencies.
 
 The paper's Table 2 (0, 89, 99.5, 171, 180, 386, 563, 720, 1290 Hz) cannot
-be met exactly from the data it publishes (PHYSICS.md §8.3): shaft diameters,
+be met exactly from the data it publishes (docs/model.md §10.3): shaft diameters,
 bearing and gear positions, the wheel body, preload and mesh stiffness are not
 given. :func:`calibrate` fits a chosen set of recipe keys to a run of target
 frequencies by bounded least squares on the log-frequency error

@@ -1,6 +1,6 @@
 """The ``faultgen`` command.
 
-Exit codes (DESIGN.md): 0 success; 2 bad input (one line on stderr, no
+Exit codes (README.md, "A tour"): 0 success; 2 bad input (one line on stderr, no
 traceback, nothing written); 1 anything else, with the error and where it
 happened. ``--json`` prints one JSON document on stdout and nothing else there.
 """

@@ -4,8 +4,8 @@ Matplotlib with the non-interactive Agg backend (no display is needed or opened)
 Spectra are the one-sided Hann amplitude spectra of
 :func:`faultgen.features.spectra.amplitude_spectrum` (peak scaling: a sinusoid
 ``a cos 2πft`` reads ``a``), drawn on a logarithmic amplitude axis, with the
-characteristic lines of the machine (kinematics, PHYSICS.md §1) and of the
-active fault (waviness table, PHYSICS.md §4) marked as vertical lines. The
+characteristic lines of the machine (kinematics, docs/model.md §2) and of the
+active fault (waviness table, docs/model.md §5) marked as vertical lines. The
 marked lines come from theory (``Signals.metadata["machine"]`` and
 ``["fault_lines"]``), never from the spectrum itself.
 

@@ -1,7 +1,7 @@
 """The :class:`Signals` container of one simulated (or measured) run and its Parquet I/O.
 
 A run is a set of equally sampled channels, named ``<bearing>_<quantity>_<unit>``
-in lower case (DESIGN.md, "One run"), plus metadata: the sampling rate, the
+in lower case (README.md, "Signals and their accuracy"), plus metadata: the sampling rate, the
 resolved recipe, the scenario and the characteristic frequencies of the machine.
 """
 from __future__ import annotations

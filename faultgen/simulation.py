@@ -3,8 +3,9 @@
 This is the "simulation" object of the model / parameter set / solver /
 simulation split: it takes the System (model + parameters, shared between
 scenarios), the scenario's own recipe (speed, fault, solver settings), builds
-the inputs of the Newmark kernel, runs it in chunks, low-pass filters and
-decimates the internal-rate record to ``simulation.fs_hz``, and adds sensor
+the inputs of the Newmark kernel (prewarped modes, static feedthrough, waviness
+terms), runs it (the kernel low-pass filters and decimates to
+``simulation.fs_hz`` as it goes), completes the accelerations and adds sensor
 noise.
 
 Band limit: see :func:`band_limit_hz` — 2 kHz at the default settings
@@ -22,11 +23,11 @@ import scipy.ndimage
 import scipy.signal
 
 from . import __version__
+from ._numba import single_threaded_blas
 from .errors import InputError, SimulationError
 from .model import kinematics
 from .model import system as sysmod
 from .model.bearing import ball_spin_frequency_hz, cage_frequency_hz
-from .model.gear import mesh_stiffness_at
 from .model.waviness import combine_terms, empty_terms, waviness_terms
 from .recipe import Recipe
 from .signals import CHANNEL_QUANTITIES, SCHEMA_VERSION, Signals, channel_names
@@ -34,7 +35,7 @@ from .solver import newmark
 
 __all__ = ["simulate", "band_limit_hz", "prepare", "scenario_labels"]
 
-#: internal steps per kernel call (bounds the memory of the internal-rate record)
+#: internal steps per kernel call (the progress callback runs between calls; results do not depend on it)
 CHUNK_STEPS = 1 << 16
 #: refresh the Newton tangent when one iteration reduces the correction by less than this factor
 REFRESH_RATIO = 0.1
@@ -54,7 +55,7 @@ def band_limit_hz(recipe: Recipe) -> float:
 
 
 def scenario_labels(recipe: Recipe) -> dict:
-    """The label columns of a run (DESIGN.md "Label columns")."""
+    """The label columns of a run (README.md, "Datasets")."""
     healthy = recipe["fault.type"] == "none"
     return {
         "fault_type": recipe["fault.type"],
@@ -118,9 +119,6 @@ def _fault_terms(system: sysmod.System, recipe: Recipe, rng: np.random.Generator
     return terms
 
 
-PREWARP = True
-
-
 def prewarp(omega_rad_s: np.ndarray, damping_ratio: float, dt: float, limit: float = 1.2):
     """Modal parameters that make average-acceleration Newmark reproduce each resonance.
 
@@ -134,34 +132,42 @@ def prewarp(omega_rad_s: np.ndarray, damping_ratio: float, dt: float, limit: flo
       undoes the compression dω/dω' = cos² x of the frequency axis, so that the
       response near resonance has the physical height;
 
-    The static compliance changes from 1/ω² to g/ω̃²; the caller restores it
-    with a static feedthrough (1/ω² − g/ω̃²). Applied to modes with x <
-    ``limit``; higher modes are left as they are.
+    The static compliance changes from 1/ω² to g/ω̃²; a static feedthrough
+    1/ω² − g/ω̃² = (Δt²/4)(1/x² − 2/(x sin 2x)) restores it (returned as
+    ``feed``, computed in that form because the difference of the two large
+    terms loses its digits for small x). Applied to modes with
+    1e-4 < x < ``limit``; the others are left as they are (feed 0).
 
     Deviation from plain Newmark (the paper gives no time step): without it a
     mesh harmonic near a lightly damped mode changes by tens of per cent when
-    Δt halves; with it by about 1 % (see tests/solver/test_accuracy.py).
+    Δt halves; with it by under 2 % (tests/test_simulation.py).
 
     Returns
     -------
-    omega, zeta, gain : ndarray
+    omega, zeta, gain, feed : ndarray
+        rad/s, 1, 1 and s² (compliance per unit modal force).
     """
     x = omega_rad_s * dt / 2
-    warp = (x > 0) & (x < limit)
+    warp = (x > 1e-4) & (x < limit)
     omega = omega_rad_s.copy()
     zeta = np.full(len(omega), float(damping_ratio))
     gain = np.ones(len(omega))
+    feed = np.zeros(len(omega))
     xw = x[warp]
     omega[warp] = 2.0 / dt * np.tan(xw)
     zeta[warp] = damping_ratio * 2 * xw / np.sin(2 * xw)
     gain[warp] = np.tan(xw) / (xw * np.cos(xw) ** 2)
-    return omega, zeta, gain
+    feed[warp] = dt ** 2 / 4 * (1 / xw ** 2 - 2 / (xw * np.sin(2 * xw)))
+    return omega, zeta, gain, feed
 
 
-def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | None = None) -> dict:
-    """All arrays and scalars of :func:`faultgen.solver.newmark.integrate` for one scenario.
+def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | None = None,
+            prewarped: bool = True) -> dict:
+    """The model arrays and scalars of :func:`faultgen.solver.newmark.integrate` for one scenario.
 
-    Exposed for benchmarks and tests; :func:`simulate` is the normal entry point.
+    ``prewarped=False`` gives the plain modal equations (for comparisons with a
+    continuous-time integrator). The decimation filter and the kernel state
+    are added by :func:`simulate`; exposed for benchmarks and tests.
     """
     if rng is None:
         rng = np.random.default_rng(recipe["simulation.seed"])
@@ -171,28 +177,22 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
     phi = basis.shapes[:, dynamic]
     omega = basis.omega_rad_s[dynamic]
     dt = 1.0 / (sim["fs_hz"] * sim["steps_per_sample"])
-    omega_true = omega
-    if PREWARP:
-        omega, zeta, gain = prewarp(omega, sim["damping_ratio"], dt)
+    if prewarped:
+        omega, zeta, gain, feed = prewarp(omega, sim["damping_ratio"], dt)
     else:
-        zeta, gain = np.full(len(omega), sim["damping_ratio"]), np.ones(len(omega))
+        zeta, gain, feed = np.full(len(omega), sim["damping_ratio"]), np.ones(len(omega)), np.zeros(len(omega))
     damping = 2.0 * zeta * omega
-    omega2 = omega ** 2
-    d_inv = 1.0 / (4.0 / dt ** 2 + (2.0 / dt) * damping + omega2)
+    d_inv = 1.0 / (4.0 / dt ** 2 + (2.0 / dt) * damping + omega ** 2)
     bdofs = np.array([d for s in system.bearings for d in s.dofs])
 
     def coupling(shapes):
         return np.hstack([shapes[bdofs, :].T, (system.mesh_vector @ shapes)[:, None]])
 
     root_gain = np.sqrt(gain)
-    u = np.ascontiguousarray(coupling(phi) * root_gain[:, None])
-    p = u.T @ (d_inv[:, None] * u)
-    # static feedthrough that restores each prewarped mode's static compliance 1/ω²
-    rigid = omega_true <= 0
-    feed = np.where(rigid, 0.0, 1.0 / np.where(rigid, 1.0, omega_true) ** 2
-                    - gain / np.where(rigid, 1.0, omega) ** 2)
     u_raw = coupling(phi)
-    p += u_raw.T @ (feed[:, None] * u_raw)
+    u = np.ascontiguousarray(u_raw * root_gain[:, None])
+    p = u.T @ (d_inv[:, None] * u)
+    p += u_raw.T @ (feed[:, None] * u_raw)  # static feedthrough of the prewarped modes
     xyz = np.array([s.dofs[c] for s in system.bearings for c in range(3)])
     pm = phi[xyz, :] @ (feed[:, None] * u_raw)  # massless part seen at the bearing x, y, z
     if (~dynamic).any():  # massless static correction vectors: U_s diag(1/ω²) U_sᵀ
@@ -217,9 +217,8 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
     offsets = np.cumsum([0] + [t.n_terms for t in terms]).astype(np.int64)
     allt = combine_terms(*terms)
     return dict(
-        dt=dt, damping=damping, omega2=omega2, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T), p=p, ua=ua, pm=np.ascontiguousarray(pm),
-
-        y_scale=np.concatenate([np.tile([1.0, 1.0, 1.0, ri, ri], 4), [1.0]]),
+        dt=dt, damping=damping, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T), p=p, ua=ua,
+        pm=np.ascontiguousarray(pm), y_scale=np.concatenate([np.tile([1.0, 1.0, 1.0, ri, ri], 4), [1.0]]),
         hertz=sim["bearing_model"] == "hertz", qs_b=qs_b,
         qs_xyz=np.ascontiguousarray(qs_b[:, :3]), fb0=np.ascontiguousarray(static.bearing_force),
         kb0=np.ascontiguousarray(static.bearing_stiffness), cage_rate=cage_rate,
@@ -235,43 +234,47 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
     )
 
 
+#: columns of the kernel record: 4 × N_OUT channels, then the massless x, y, z of the 4 bearings
+N_RECORD = 4 * newmark.N_OUT + 12
+
+
 class _State:
     """Integrator state between kernel calls."""
 
-    def __init__(self, m: int, r: int, ntaps: int = 1, ncol: int = 4 * newmark.N_OUT):
-        self.ring = np.zeros((ntaps, ncol))
+    def __init__(self, m: int, r: int, ntaps: int = 1):
+        self.ring = np.zeros((ntaps, N_RECORD))
         self.ring_pos = np.zeros(1, np.int64)
         self.eta = np.zeros(m)
         self.deta = np.zeros(m)
         self.ddeta = np.zeros(m)
-        self.y = np.zeros(r)
         self.h_hist = np.zeros((3, r))
-        self.lu = np.zeros((r, r))
-        self.piv = np.zeros(r, np.int64)
         self.jinv = np.zeros((r, r))
         self.factored = np.zeros(1, np.int64)
-        self.stats = np.zeros(3, np.int64)
+        self.stats = np.zeros(2, np.int64)
 
 
 def _kernel_call(args: dict, state: _State, n_steps: int, step0: int, out: np.ndarray, first_out_step: int = 0,
                  reuse_tangent=True, refresh_ratio=REFRESH_RATIO):
     a = args
     return newmark.integrate(
-        n_steps, step0, a["dt"], a["damping"], a["omega2"], a["d_inv"], a["u"], a["ut"], a["p"], a["ua"],
+        n_steps, step0, a["dt"], a["damping"], a["d_inv"], a["u"], a["ut"], a["p"], a["ua"],
         a["pm"], a["y_scale"], a["hertz"], a["qs_b"], a["qs_xyz"], a["fb0"], a["kb0"], a["cage_rate"], a["cos_base"],
         a["sin_base"], a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"],
         a["geom"], a["hand"], a["preload"], a["kp"], a["mesh_hz"], a["mesh_shape"], a["k_mean"],
         a["static_mesh"], a["tol"], a["max_iter"], reuse_tangent, refresh_ratio, state.eta, state.deta,
-        state.ddeta, state.y, state.h_hist, state.lu, state.piv, state.jinv, state.factored,
+        state.ddeta, state.h_hist, state.jinv, state.factored,
         a["taps"], state.ring, state.ring_pos, first_out_step, a["steps_per_sample"], out, state.stats)
 
 
 def _initial_acceleration(args: dict, state: _State) -> None:
-    """η̈(0) = −U h(0, 0): consistent start (the mesh is off its mean stiffness at t = 0)."""
+    """η̈(0) = −U h(0, 0): a consistent start from the static equilibrium (at t = 0 the
+    mesh is off its mean stiffness and a waviness already deforms the contacts)."""
     a = args
-    r = a["u"].shape[1]
-    h = np.zeros(r)
-    h[-1] = a["k_mean"] * mesh_stiffness_at(0.0, a["mesh_hz"], a["mesh_shape"]) * a["static_mesh"]
+    h, _ = newmark.nonlinear_terms_at(
+        0.0, np.zeros(a["u"].shape[1]), a["hertz"], a["qs_b"], a["fb0"], a["kb0"], a["cage_rate"],
+        a["cos_base"], a["sin_base"], a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"],
+        a["wav_phase"], a["geom"], a["hand"], a["preload"], a["kp"], a["mesh_hz"], a["mesh_shape"],
+        a["k_mean"], a["static_mesh"])
     state.ddeta[:] = -(a["u"] @ h)
     state.h_hist[:] = h
 
@@ -314,7 +317,8 @@ def acceleration_filters(steps_per_sample: int, fs_hz: float) -> tuple[np.ndarra
       displacement (static correction and prewarp feedthrough), which has no
       state, hence no acceleration of its own, in the integrator.
 
-    Both act on signals already low-passed to 0.4 fs (0.6 fs stop band).
+    Both act on signals already low-passed to 0.4 fs (0.6 fs stop band) when
+    there are 2 or more steps per sample.
     """
     theta = np.pi * np.linspace(0.0, 0.9, 600)  # output-rate frequency, rad/sample (π = fs/2)
     x = theta / (2 * steps_per_sample)
@@ -325,8 +329,6 @@ def acceleration_filters(steps_per_sample: int, fs_hz: float) -> tuple[np.ndarra
     return correct, second
 
 
-#: columns of the kernel record: 4 × N_OUT channels, then the massless x, y, z of the 4 bearings
-N_RECORD = 4 * newmark.N_OUT + 12
 _ACC_COLUMNS = np.array([newmark.N_OUT * b + 3 + c for b in range(4) for c in range(3)])
 
 
@@ -339,7 +341,7 @@ def _initial_record(args: dict) -> np.ndarray:
     return np.concatenate([rec.ravel(), np.zeros(12)])
 
 
-def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tuple[np.ndarray, dict]:
+def _run(recipe: Recipe, args: dict, progress=None) -> tuple[np.ndarray, dict]:
     """Integrate settle + duration and return the decimated record (n_out, 32) and solver statistics."""
     sim = recipe.section("simulation")
     k = sim["steps_per_sample"]
@@ -354,7 +356,7 @@ def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tu
     total = first + (n_rec - 1) * k
     args = dict(args, taps=taps, steps_per_sample=k)
     m, r = args["u"].shape
-    state = _State(m, r, len(taps), N_RECORD)
+    state = _State(m, r, len(taps))
     state.ring[:] = _initial_record(args)
     _initial_acceleration(args, state)
     record = np.empty((n_rec, N_RECORD))
@@ -388,7 +390,6 @@ def _run(system: sysmod.System, recipe: Recipe, args: dict, progress=None) -> tu
         "real_time_factor": total * dt / wall if wall > 0 else math.inf,
         "newton_iterations_per_step": float(stats[0]) / total,
         "factorisations_per_step": float(stats[1]) / total,
-        "force_evaluations_per_step": float(stats[2]) / total,
         "modes": args["n_modes"], "static_correction_modes": args["n_corrections"],
         "band_limit_hz": band_limit_hz(recipe),
     }
@@ -442,8 +443,9 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
     """
     system, recipe = _resolve(recipe_or_system, scenario)
     seeds = np.random.SeedSequence(recipe["simulation.seed"]).spawn(2)
-    args = prepare(system, recipe, np.random.default_rng(seeds[0]))
-    record, info = _run(system, recipe, args, progress)
+    with single_threaded_blas():  # the same bits in every process, whatever its thread count
+        args = prepare(system, recipe, np.random.default_rng(seeds[0]))
+        record, info = _run(recipe, args, progress)
     names = channel_names()
     channels = {name: record[:, i] for i, name in enumerate(names)}
     channels = add_noise(channels, recipe["noise.snr_db"], np.random.default_rng(seeds[1]))

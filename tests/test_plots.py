@@ -1,8 +1,8 @@
 """Figures of one run (faultgen.plots): files written, lines marked where theory puts them.
 
-Reference numbers are the closed-form kinematics of PHYSICS.md §1.2 (fc = 8.2144 Hz on
+Reference numbers are the closed-form kinematics of docs/model.md §2 (fc = 8.2144 Hz on
 the 20 Hz input shaft, 1.3603 Hz on the 3.3121 Hz output shaft of 26/157, Z·fc = 82.144 /
-13.603 Hz) and the waviness table of §4.2 / §8.1 (inner race l = 9 at 20 Hz: fd = 97.86 Hz,
+13.603 Hz) and the waviness table of docs/model.md §5.3 / §5.7 (inner race l = 9 at 20 Hz: fd = 97.86 Hz,
 Feng ± fd = 262.14 / 457.86 Hz at Feng = 360 Hz), typed in here, not computed by the code
 under test.
 """

@@ -1,7 +1,7 @@
 """`faultgen reproduce paper --quick`: the report, its figures and its statement table.
 
 The predicted frequencies of the key statements are compared with the numbers of
-PHYSICS.md §1.2, §4.2 and §8.1 (typed in here: kinematics and the waviness table
+docs/model.md §2, §5.3, §5.7 and §6.1 (typed in here: kinematics and the waviness table
 worked out by hand), and the measured side must reproduce them in the simulated
 spectra. The measurement helpers are checked on synthetic spectra whose lines are known.
 """
@@ -17,7 +17,7 @@ from faultgen.reproduce import reproduce
 from faultgen.reproduce.sections import mode_counts, sweep_peaks
 from faultgen.reproduce.statements import check_line
 
-#: statement id → theory's frequency, Hz (PHYSICS.md §8.1, §4.2)
+#: statement id → theory's frequency, Hz (docs/model.md §5.3, §5.7, §6.1)
 KEY_LINES_HZ = {
     "fig5.feng": 520.0,
     "fig6.feng": 360.0,

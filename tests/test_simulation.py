@@ -1,4 +1,4 @@
-"""One run, end to end: the paper's physics (PHYSICS.md §4, §8.1), accuracy, contract.
+"""One run, end to end: the paper's physics (docs/model.md §5), accuracy, contract.
 
 Predicted frequencies come from the kinematics and the waviness table
 (``faultgen.model.kinematics`` / ``waviness_lines_hz``), measured ones from the
@@ -77,7 +77,7 @@ ACCEPTANCE = [
 @pytest.mark.parametrize("kind, order, freq, channels, ratio", ACCEPTANCE,
                          ids=[f"{a[0]}-l{a[1]}" for a in ACCEPTANCE])
 def test_waviness_lines_against_the_waviness_table(kin, kind, order, freq, channels, ratio):
-    """PHYSICS.md §4: the line of each waviness type and order on B1 of unity.toml at 20 Hz."""
+    """docs/model.md §5: the line of each waviness type and order on B1 of unity.toml at 20 Hz."""
     amplitude = 1e-6 if kind == "ball" else 5e-6  # Table 1
     faulty = run(fault__type=kind, fault__order=order, fault__amplitude_m=amplitude)
     healthy = run()

@@ -2,7 +2,7 @@
 
 ::
 
-    summary = faultgen.dataset.generate(recipe, "data/quick", jobs=2)   # writes DIR (DESIGN.md layout)
+    summary = faultgen.dataset.generate(recipe, "data/quick", jobs=2)   # writes DIR (README.md, "Datasets")
     ds = faultgen.dataset.load_dataset("data/quick")                    # .scenarios, .features, .signals
     print(faultgen.dataset.inspect_dataset("data/quick")["report"])
     scenarios = faultgen.dataset.sample_scenarios(recipe)               # the plan, without running it

@@ -284,7 +284,7 @@ def _as_recipe(recipe):
 
 def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", scheduler=None,
              resume: bool = False, quiet: bool = False, chunk_size: int | None = None) -> dict:
-    """Generate a labelled dataset (DESIGN.md "Dataset") from a recipe with a ``[sampling]`` section.
+    """Generate a labelled dataset (README.md, "Datasets") from a recipe with a ``[sampling]`` section.
 
     Parameters
     ----------

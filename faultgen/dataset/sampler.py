@@ -1,6 +1,6 @@
 """Scenario sampler: the ``[sampling]`` section of a recipe → a list of :class:`Scenario`.
 
-Grammar of ``[sampling.space]`` (DESIGN.md "Recipe"); each key is a dotted
+Grammar of ``[sampling.space]`` (README.md, "Recipes"; e.g. recipes/quick.toml); each key is a dotted
 recipe key, each value one of:
 
 ================================================  ================================================

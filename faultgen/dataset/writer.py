@@ -1,6 +1,6 @@
 """Dataset writer: Parquet tables of a chunk, atomic part files, resume state, consolidation.
 
-Layout of a dataset directory ``DIR`` (DESIGN.md "Dataset"):
+Layout of a dataset directory ``DIR`` (README.md, "Datasets"):
 
 ``DIR/scenarios.parquet``
     one row per scenario: ``scenario_id``, the label columns, ``param__<section>__<key>``

@@ -37,7 +37,7 @@ standard deviations). Otherwise the signal holds no impulsive content (the wavin
 faults of this model are deterministic modulations, not impacts) and the maximum of
 the kurtogram would pick a noise band at random; feature extraction then demodulates a
 band around the mesh frequency, the carrier that the defects modulate (``Feng +- fd``,
-PHYSICS.md section 4.4).
+docs/model.md §5.5).
 """
 from __future__ import annotations
 

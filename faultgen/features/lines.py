@@ -6,8 +6,8 @@ lines of *every* hypothesis (inner, outer, ball waviness of several orders), so 
 classifier sees the same columns whatever the fault.
 
 Lines of a channel of bearing ``B`` (``B1, B2`` on the input shaft, suffix ``_in``;
-``B3, B4`` on the output shaft, suffix ``_out``; DESIGN.md), kinematics of PHYSICS.md
-section 1 (Harris & Kotzalas), outer ring fixed:
+``B3, B4`` on the output shaft, suffix ``_out``; docs/model.md §1.3), kinematics of
+docs/model.md §2 (Harris & Kotzalas), outer ring fixed:
 
 ==========================  ==========================================  =============
 name                        frequency                                   slips
@@ -21,8 +21,8 @@ name                        frequency                                   slips
 ``<kind>_lNN_<d><i>_<s>``   the ``i``-th line in direction ``d``        yes
                             (``r`` radial, ``a`` axial) that waviness
                             of kind ``inner|outer|ball`` and order NN
-                            excites (Wardle 1988, Yhland 1992, PHYSICS
-                            section 4), from
+                            excites (Wardle 1988, Yhland 1992,
+                            docs/model.md §5), from
                             :func:`faultgen.model.waviness.waviness_lines_hz`
                             (harmonics with ``FeatureConfig.waviness_harmonics``)
 ``feng_p_<x>``,             ``Feng + x`` and ``|Feng - x|`` for every   as ``x``
@@ -58,7 +58,7 @@ __all__ = [
     "max_rate_hz",
 ]
 
-#: Shaft suffix of each bearing (DESIGN.md: B1, B2 on the input shaft, B3, B4 on the output).
+#: Shaft suffix of each bearing (docs/model.md §1.3: B1, B2 on the input shaft, B3, B4 on the output).
 SHAFT_OF_BEARING = {"B1": "in", "B2": "in", "B3": "out", "B4": "out"}
 _FIRST_BEARING_OF_SHAFT = {"in": ("B1", "B2"), "out": ("B3", "B4")}
 _REL_TOL = 1e-6
@@ -120,7 +120,7 @@ def healthy_lines_hz(machine: dict, mesh_harmonics: int = 3, pass_harmonics: int
 
     ``n = 0..mesh_harmonics``, ``k = 0..pass_harmonics`` (positive frequencies only):
     the mesh harmonics, the ball-pass harmonics and their intermodulation, which
-    perfect bearings and gears produce (PHYSICS.md §4.4, §8.1). From the
+    perfect bearings and gears produce (docs/model.md §5.6). From the
     kinematics only, never from a label.
     """
     feng = machine.get("mesh_hz") or 0.0

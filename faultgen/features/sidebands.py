@@ -2,7 +2,7 @@
 
 A defect that modulates the mesh force (amplitude or phase, rate ``fd``) or the
 bearing compliance (rate ``Z fc``, parametric) puts sidebands at ``Feng +- k fd``
-(PHYSICS.md section 4.4). For a hypothesis with modulation frequencies ``fd_j``::
+(docs/model.md §5.5–5.7). For a hypothesis with modulation frequencies ``fd_j``::
 
     SB = 10 log10( sum_j sum_{k=1..K} [A(Feng + k fd_j)**2 + A(|Feng - k fd_j|)**2] / A(Feng)**2 )
 

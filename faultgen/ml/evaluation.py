@@ -178,7 +178,7 @@ def evaluate(table, target: str = "fault_type", split: str = "speed", model: str
     Parameters
     ----------
     table : pandas.DataFrame
-        A features table: the label columns (DESIGN.md) and feature columns, e.g.
+        A features table: the label columns (README.md, "Datasets") and feature columns, e.g.
         ``faultgen.load_dataset(dir).features``.
     target : {"fault_type", "fault_order", "fault_bearing"}
     split : {"speed", "group", "random"}

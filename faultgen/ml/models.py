@@ -19,7 +19,7 @@ HistGradientBoosting fits ~12 times slower (measured: 132 s against 11 s for 30 
 351 rows x 3380 features), and faultgen's samplers balance the fault types anyway.
 
 Feature columns (:func:`feature_columns`) are the numeric columns of a features table
-that are not the scenario id, a label column (DESIGN.md), a sampled parameter
+that are not the scenario id, a label column (README.md, "Datasets"), a sampled parameter
 (``param__...``) or run metadata; the label columns can never be features.
 """
 from __future__ import annotations
@@ -31,7 +31,7 @@ from ..errors import InputError
 __all__ = ["MODELS", "TARGETS", "LABEL_COLUMNS", "NON_FEATURE_COLUMNS", "feature_columns", "make_model",
            "to_finite_or_nan", "class_order"]
 
-#: Label columns of every faultgen table (DESIGN.md "Label columns").
+#: Label columns of every faultgen table (README.md, "Datasets").
 LABEL_COLUMNS = ("fault_type", "fault_bearing", "fault_order", "fault_amplitude_m", "input_speed_hz",
                  "input_torque_nm", "snr_db")
 #: Columns that are never features: id, labels and run metadata of the dataset tables.

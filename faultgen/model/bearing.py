@@ -36,6 +36,8 @@ from numba import njit
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
+from .._numba import FASTMATH
+
 __all__ = [
     "BearingGeometry",
     "cage_frequency_hz",
@@ -335,7 +337,7 @@ def hertz_constant(geometry: BearingGeometry, young_modulus_pa: float = 2.075e11
 @njit(cache=True, inline="always")
 def _groove_centres(q, c, sn, wav, j, r0, z0, a0, inner_radius_m):
     """Radial and axial components (dr, dz) of O1j -> O2j for ball j, and the moment arms
-    (R, a) of its inner groove centre (paper eq. 8 with waviness, PHYSICS.md §3.3)."""
+    (R, a) of its inner groove centre (paper eq. 8 with waviness, docs/model.md §4.3)."""
     p_in = wav[0, j]
     arm_r = inner_radius_m + p_in
     arm_a = a0 + wav[2, j]
@@ -345,7 +347,7 @@ def _groove_centres(q, c, sn, wav, j, r0, z0, a0, inner_radius_m):
     return dr, dz, arm_r, arm_a
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def ball_contact_forces(q, cos_psi, sin_psi, wav, d0_m, alpha0_rad, inner_radius_m,
                         inner_offset_m, hand, preload_m, kp, force, stiffness,
                         compute_stiffness):

@@ -159,7 +159,7 @@ class HelicalGearPair:
 
     Build it with :func:`helical_gear_pair`.  The stored fields are the inputs;
     everything else is derived (standard involute formulas, ISO 21771 /
-    ISO 6336-1; PHYSICS §5.1).  Index 0 of every tuple is the pinion (driver),
+    ISO 6336-1; docs/model.md §6.1).  Index 0 of every tuple is the pinion (driver),
     index 1 the gear.
 
     Parameters
@@ -419,7 +419,7 @@ def structure_vector(pair, centre_line_angle_rad=0.0, helix_hand=1):
 
     ``delta = V^T q_g`` is the mesh deflection along the flank normal ``n``,
     positive in compression, measured at the pitch point P = rp1 e1 of the
-    mid-face plane (PHYSICS §5.3; Velex & Maatar 1996 use the true contact
+    mid-face plane (docs/model.md §6.3; Velex & Maatar 1996 use the true contact
     lines, which change only the tilting terms)::
 
         n        = (cos bb sin(at - Phi), cos bb cos(at - Phi), s_h sin bb)
@@ -543,8 +543,8 @@ def iso6336_mesh_stiffness(pair, *, correction_factor_cm=0.8, blank_factor_cr=1.
 
     Notes
     -----
-    Which of the two values the paper used is unknown (PHYSICS §5.4
-    [UNSURE]).  With ``V`` measuring the deflection along ``n``, the torsional
+    Which of the two values the paper used is unknown (docs/model.md
+    §6.5).  With ``V`` measuring the deflection along ``n``, the torsional
     stiffness of the mesh is ``k rb^2 cos^2(beta_b)``; ``normal=True`` makes it
     equal to ISO's ``c_gamma_alpha b rb^2``.  For the paper's pairs: 6.49e8
     (26/157) and 5.05e8 N/m (18/18), or 8.65e8 / 6.73e8 N/m with
@@ -762,7 +762,7 @@ def mesh_stiffness_shape(pair, model="contact_length", n_points=1024,
     return tau, k / k.mean()
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mesh_stiffness_at(t_s, mesh_hz, shape_table):
     """Relative varying mesh stiffness k_v(t)/k_mean = k(t)/k_mean - 1 (paper eq. 14).
 

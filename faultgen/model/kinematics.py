@@ -2,8 +2,8 @@
 
 Shaft speeds follow from the tooth numbers (the output shaft turns the other
 way), bearing frequencies from rolling without slip at the nominal contact
-angle (Harris & Kotzalas; PHYSICS.md §1), waviness lines from the classical
-waviness table (Wardle 1988, Yhland 1992; PHYSICS.md §4).
+angle (Harris & Kotzalas; docs/model.md §2), waviness lines from the classical
+waviness table (Wardle 1988, Yhland 1992; docs/model.md §5).
 
 :func:`machine_frequencies` depends on the machine and the operating speed,
 never on the fault: it is what feature extraction may read.
@@ -54,7 +54,7 @@ def machine_frequencies(recipe: Recipe, input_speed_hz: float | None = None) -> 
     Returns
     -------
     dict
-        The JSON shape of ``faultgen frequencies --json`` (DESIGN.md):
+        The JSON shape of ``faultgen frequencies --json`` (README.md, "A tour"):
         ``input_shaft_hz``, ``output_shaft_hz`` (magnitudes), ``mesh_hz``
         (Feng = z1 f_in), ``teeth``, and per bearing ``shaft_hz``, ``cage_hz``,
         ``ball_spin_hz``, ``ball_pass_outer_hz``, ``ball_pass_inner_hz`` and

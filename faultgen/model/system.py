@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from .._numba import single_threaded_blas
 from ..errors import SimulationError
 from ..recipe import Recipe
 from . import bearing as brg
@@ -35,9 +36,7 @@ __all__ = [
     "static_equilibrium", "natural_modes", "simulation_basis",
 ]
 
-DOF_NAMES = ("u", "v", "w", "phi", "psi", "theta")
 BEARING_DOF_OFFSETS = np.array([0, 1, 2, 3, 4])  # (u, v, w, φ, ψ) of a node = (x, y, z, θx, θy)
-BEARING_NAMES = ("B1", "B2", "B3", "B4")
 
 #: Cage positions (per ball pitch) over which the linearised bearing stiffness is averaged.
 _CAGE_AVERAGE_POSITIONS = 8
@@ -58,7 +57,7 @@ class BearingSite:
     dofs : tuple of int
         Global DOF indices of (x, y, z, θx, θy) = (u, v, w, φ, ψ) of that node.
     hand : int
-        Sign s of the contact angle (PHYSICS.md §3.6): +1 carries thrust on the
+        Sign s of the contact angle (docs/model.md §4.6): +1 carries thrust on the
         shaft in +z.
     z_m : float
         Axial position, m.
@@ -173,7 +172,7 @@ class System:
 
 # --------------------------------------------------------------------------- assembly
 def _hands(arrangement: str) -> tuple[int, int]:
-    """Hands s of the (smaller z, larger z) bearings of a pair (PHYSICS.md §3.6)."""
+    """Hands s of the (smaller z, larger z) bearings of a pair (docs/model.md §4.6)."""
     return (1, -1) if arrangement == "back_to_back" else (-1, 1)
 
 
@@ -237,7 +236,7 @@ def assemble(recipe: Recipe) -> System:
     else:
         k_mean = float(g["mesh_stiffness_n_m"])
     _, shape = gear.mesh_stiffness_shape(pair, model=g["mesh_stiffness_model"],
-                                         **({"trapezoid_peak_to_peak": g["trapezoid_peak_to_peak"]}
+                                         **({"trapezoid_amplitude": g["trapezoid_peak_to_peak"]}
                                             if g["mesh_stiffness_model"] == "trapezoid"
                                             and g["trapezoid_peak_to_peak"] > 0 else {}))
 
@@ -285,7 +284,7 @@ def bearing_kernel_args(system: System) -> tuple:
 
 
 def ball_angles(system: System, cage_angle_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """cos ψj, sin ψj of the balls for a cage angle (PHYSICS.md §3.1)."""
+    """cos ψj, sin ψj of the balls for a cage angle (docs/model.md §4.1)."""
     z = system.bearing_geometry.ball_count
     psi = cage_angle_rad + 2 * np.pi * np.arange(z) / z
     return np.cos(psi), np.sin(psi)
@@ -319,9 +318,9 @@ def _scatter(system: System, forces, stiff):
 
 
 # --------------------------------------------------------------------------- static equilibrium
-def static_equilibrium(system: System, load_steps: int = 10, tolerance: float = 1e-10,
+def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float = 1e-10,
                        max_iterations: int = 60) -> StaticState:
-    """Solve (K_shafts + k̄G) q − F0 − Σ F_b(q) = 0 (PHYSICS.md §7.3).
+    """Solve (K_shafts + k̄G) q − F0 − Σ F_b(q) = 0 (docs/model.md §8.1).
 
     Plain Newton from q = 0 diverges here (soft, preloaded 10° bearings under
     a large mesh thrust), so the load is applied in ``load_steps`` increments,
@@ -405,13 +404,14 @@ def _energy_groups(system: System):
 
 def describe_mode(system: System, phi: np.ndarray, frequency_hz: float) -> str:
     """A short description from the kinetic-energy distribution of the mode shape."""
-    if frequency_hz == 0.0:
-        return "torsional rigid body"
     groups = _energy_groups(system)
     e = phi * (system.mass @ phi)
     e = e / e.sum()
     share = np.array([e[mask].sum() for _, mask in groups])
     order = np.argsort(share)[::-1]
+    if frequency_hz == 0.0:
+        torsion = sum(s for (label, _), s in zip(groups, share) if label.endswith("torsion"))
+        return "torsional rigid body" if torsion > 0.99 else f"rigid body ({groups[order[0]][0]})"
     first = groups[order[0]][0]
     text = f"{first} {100 * share[order[0]]:.0f}%"
     if share[order[1]] > 0.2:
@@ -420,7 +420,7 @@ def describe_mode(system: System, phi: np.ndarray, frequency_hz: float) -> str:
         text.replace("output ", "output shaft ", 1)
 
 
-def natural_modes(system: System, count: int | None = None) -> Modes:
+def _natural_modes(system: System, count: int | None = None) -> Modes:
     """Eigenmodes of K̄0 φ = ω² M φ (paper eq. 16), lowest first.
 
     The first mode is the torsional rigid-body rotation of the gear train
@@ -434,9 +434,10 @@ def natural_modes(system: System, count: int | None = None) -> Modes:
         lam, phi = scipy.linalg.eigh(k0, system.mass)
     else:
         lam, phi = scipy.linalg.eigh(k0, system.mass, subset_by_index=[0, count - 1])
-    lam = np.where(lam < 0, 0.0, lam)
+    # rigid-body modes (the gear train's rotation; floating shafts without preload
+    # or load) come out of the eigensolver as round-off of either sign
+    lam = np.where(lam < 1e-12 * np.abs(lam).max(), 0.0, lam)
     f = np.sqrt(lam) / (2 * np.pi)
-    f[0] = 0.0  # both shafts are free in torsion: the lowest mode is the gear train's rotation
     with np.errstate(divide="ignore", invalid="ignore"):
         g = system.mesh_vector @ phi
         frac = np.where(lam > 0, system.mesh_stiffness_n_m * g ** 2 / np.where(lam > 0, lam, 1), 0.0)
@@ -447,7 +448,7 @@ def natural_modes(system: System, count: int | None = None) -> Modes:
     return modes
 
 
-def simulation_basis(system: System, cutoff_hz: float, static_correction: bool = True) -> Modes:
+def _simulation_basis(system: System, cutoff_hz: float, static_correction: bool = True) -> Modes:
     """The modal basis of the time integration.
 
     Every eigenmode up to ``cutoff_hz`` plus, optionally, static correction
@@ -462,7 +463,7 @@ def simulation_basis(system: System, cutoff_hz: float, static_correction: bool =
     key = ("basis", float(cutoff_hz), bool(static_correction))
     if key in system._cache:
         return system._cache[key]
-    full = natural_modes(system)
+    full = _natural_modes(system)
     keep = full.frequencies_hz <= cutoff_hz
     phi = full.shapes[:, keep]
     freqs = full.frequencies_hz[keep]
@@ -504,6 +505,24 @@ def simulation_basis(system: System, cutoff_hz: float, static_correction: bool =
                   is_correction=corr, descriptions=tuple(desc))
     system._cache[key] = modes
     return modes
+
+
+def static_equilibrium(system: System, **kwargs) -> StaticState:
+    """:func:`_static_equilibrium` with single-threaded BLAS (reproducible to the last bit)."""
+    with single_threaded_blas():
+        return _static_equilibrium(system, **kwargs)
+
+
+def natural_modes(system: System, count: int | None = None) -> Modes:
+    """:func:`_natural_modes` with single-threaded BLAS (reproducible to the last bit)."""
+    with single_threaded_blas():
+        return _natural_modes(system, count)
+
+
+def simulation_basis(system: System, cutoff_hz: float, static_correction: bool = True) -> Modes:
+    """:func:`_simulation_basis` with single-threaded BLAS (reproducible to the last bit)."""
+    with single_threaded_blas():
+        return _simulation_basis(system, cutoff_hz, static_correction)
 
 
 # --------------------------------------------------------------------------- entry point

@@ -230,7 +230,7 @@ def waviness_terms(kind: str, ball_count: int, order, radial_amplitude_m=0.0,
                          np.vstack(amps), np.vstack(phases))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def evaluate_waviness(channel, rate_rad_s, amplitude_m, phase_rad, t_s, out):
     """Fill ``out`` (5, Z) with the waviness at time ``t_s`` (numba kernel).
 

@@ -638,7 +638,7 @@ def fig9_10(ctx: Context) -> Section:
     body = (f"`recipes/unity.toml` at {fi:g} Hz (Feng = {feng:g} Hz) with radial inner race waviness of B1, "
             f"5 µm (Table 1), orders l = 9, 10, 11, against the healthy run; "
             f"{xh.size / fs:g} s each, {sh.bin_hz:.3g} Hz bins. The defect lines come from the waviness table "
-            "(PHYSICS.md §4): l = Z − 1 radial at Z(fi−fc) − fi, l = Z axial at Z(fi−fc), l = Z + 1 radial at "
+            "(docs/model.md §5): l = Z − 1 radial at Z(fi−fc) − fi, l = Z axial at Z(fi−fc), l = Z + 1 radial at "
             "Z(fi−fc) + fi. Fig. 10c also marks the paper's Z(fi−fc) + fc.\n\n"
             + _img(p9, "Fig. 9") + "\n\n" + _img(p10, "Fig. 10") + "\n\n" + _verdicts(st))
     return Section("fig9_10", "Figs. 9–10 — inner race waviness l = 9, 10, 11", body, st, [p9, p10])
@@ -687,7 +687,7 @@ def fig11(ctx: Context) -> Section:
     path = ctx.save(fig, "fig11_ball_waviness.png")
     body = (f"`recipes/unity.toml` at {th['fi']:g} Hz with ball waviness of B1, 1 µm (Table 1), orders 2 and 4, all "
             f"balls in phase (paper eq. 5), against the healthy run; radial (b1_x_m) and axial (b1_z_m) "
-            f"displacement. fb = {fb:.3f} Hz is the ball spin frequency (PHYSICS.md §1).\n\n" + _img(path, "Fig. 11")
+            f"displacement. fb = {fb:.3f} Hz is the ball spin frequency (docs/model.md §2).\n\n" + _img(path, "Fig. 11")
             + "\n\n" + _verdicts(st))
     return Section("fig11", "Fig. 11 — ball waviness l = 2 and 4", body, st, [path])
 

@@ -1,7 +1,7 @@
 """Statements of the paper, checked against the simulation.
 
 A :class:`Statement` pairs one claim of the paper with the value theory predicts
-(kinematics, PHYSICS.md §1, and the waviness table, §4 — never the simulation)
+(kinematics, docs/model.md §2, and the waviness table, §5 — never the simulation)
 and what the simulation shows. For a spectral line the measurement is
 :func:`check_line`: the largest peak of a Hann amplitude spectrum within a
 search window around the prediction, its Hann-interpolated frequency and

@@ -1,28 +1,32 @@
 """Newmark (average acceleration) + Newton–Raphson time integration in modal coordinates.
 
 The paper (Fig. 3) projects eq. 12 on a modal basis with constant modal
-damping, integrates with Newmark and solves the equilibrium of every step with
-Newton–Raphson. We do the same (PHYSICS.md §7), written relative to the static
-equilibrium q_s: q = q_s + Φ η, with
+damping, integrates it with Newmark and solves the equilibrium of every step
+with Newton–Raphson. faultgen does the same relative to the static equilibrium
+q_s (docs/model.md §9): q = q_s + Φ η + (massless part), with, for the m
+dynamic modes,
 
-    η̈ + C̃ η̇ + Ω² η = −U h(y, t),     y = Uᵀ η,
+    η̈ + C̃ η̇ + Ω̃² η = −U h(y, t),     y = Uᵀ η − P_m h(y, t),
 
-where U = [Φ_bᵀ, g] (m × r) collects the rows of Φ at the 5 DOFs of each of the
-four bearings and the modal mesh vector g = Φᵀ V, and
+U = [Φ_bᵀ, g] (m × r) the rows of the (gain-scaled) modes at the 5 DOFs of each
+of the four bearings and the modal mesh vector g = Φᵀ V, and
 
     h_b = −[F_b(q_s,b + y_b, t) − F_b(q_s,b, 0) + K_b0 y_b]      (Hertz bearings, paper eq. 10)
-    h_g = kv(t) (y_g + Vᵀ q_s)                                   (mesh, paper eqs. 13–15)
+    h_g = kv(t) (y_g + Vᵀ q_s),  kv = k(t) − k̄                   (mesh, paper eqs. 13–15)
 
-Only the r = 5·4 + 1 = 21 coordinates y are nonlinear. With the Newmark
-relations the step equation is D η = b − U h(y) with D = a0 + a1 c + ω²
-diagonal and constant, so η = D⁻¹(b − U h) and Newton runs on y alone:
+P_m h is the massless (quasi-static) part of the response: the static
+correction vectors and the static feedthrough of the prewarped modes
+(faultgen.simulation.prewarp). Only the r = 5·4 + 1 = 21 coordinates y are
+nonlinear. With the Newmark relations the step equation of the modes is
+D η = b − U h with D = a0 + a1 c̃ + ω̃² diagonal and constant, so Newton runs
+on y alone:
 
-    y − Uᵀ D⁻¹ b + P h(y) = 0,      P = Uᵀ D⁻¹ U (r × r, constant),
+    y − Uᵀ D⁻¹ b + P h(y) = 0,      P = Uᵀ D⁻¹ U + P_m (r × r, constant),
 
 with tangent I + P ∂h/∂y. Its iterates are exactly those of a dense Newton on
-η (Schur complement); the LU factors of the 21 × 21 tangent are kept from step
-to step while the iteration contracts (modified Newton) and refreshed when it
-does not.
+η (a Schur complement). The explicit inverse of the 21 × 21 tangent is kept
+from step to step while the iteration contracts (modified Newton) and
+refreshed when it does not.
 
 Newmark constants (Bathe, *Finite Element Procedures*, 1996, §9.2.4) for
 γ = 1/2, β = 1/4: a0 = 4/Δt², a1 = 2/Δt, a2 = 4/Δt, a3 = 1.
@@ -34,13 +38,10 @@ import math
 import numpy as np
 from numba import njit
 
+from .._numba import FASTMATH
 from ..model.bearing import ball_contact_forces
 from ..model.gear import mesh_stiffness_at
 from ..model.waviness import evaluate_waviness
-
-#: LLVM fast-math flags of the kernels: re-association and contraction let the
-#: small dot products vectorise; NaN/Inf semantics are kept (divergence checks rely on them)
-FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 
 #: kernel status codes
 OK, NOT_CONVERGED, NOT_FINITE = 0, 1, 2
@@ -49,7 +50,7 @@ OK, NOT_CONVERGED, NOT_FINITE = 0, 1, 2
 N_OUT = 8
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _lu_factor(a, piv):
     """In-place LU with partial pivoting of a small dense matrix; returns False if singular."""
     n = a.shape[0]
@@ -78,7 +79,7 @@ def _lu_factor(a, piv):
     return True
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _lu_solve(lu, piv, b):
     """Solve in place with the factors of :func:`_lu_factor`."""
     n = lu.shape[0]
@@ -100,7 +101,7 @@ def _lu_solve(lu, piv, b):
         b[i] = s / lu[i, i]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _ball_kinematics(t, cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp,
                      wav_phase, cpsi, spsi, wav):
     """Ball angles ψj(t) (cos, sin) and waviness of every bearing at time t (once per step)."""
@@ -120,7 +121,7 @@ def _ball_kinematics(t, cage_rate, cos_base, sin_base, wav_offsets, wav_channel,
                               wav_phase[k0:k1], t, wav[b])
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, preload, kp,
                      static_mesh, h, hmat, want_stiffness, forces, q5, fb, kb):
     """h(y) at the current time and, if asked, its Jacobian blocks; bearing forces into ``forces``."""
@@ -156,43 +157,72 @@ def _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, 
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, pm, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
+def nonlinear_terms_at(t, y, hertz, qs_b, fb0, kb0, cage_rate, cos_base, sin_base, wav_offsets, wav_channel,
+                       wav_rate, wav_amp, wav_phase, geom, hand, preload, kp, mesh_hz, mesh_shape, k_mean,
+                       static_mesh):
+    """h(y, t) (r,) and the bearing forces (4, 5) at time t: the kernel's own terms, for its initial state."""
+    nb = qs_b.shape[0]
+    z = cos_base.shape[0]
+    cpsi = np.empty((nb, z))
+    spsi = np.empty((nb, z))
+    wav = np.zeros((nb, 5, z))
+    _ball_kinematics(t, cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp,
+                     wav_phase, cpsi, spsi, wav)
+    kv = k_mean * mesh_stiffness_at(t, mesh_hz, mesh_shape)
+    h = np.empty(5 * nb + 1)
+    forces = np.zeros((nb, 5))
+    _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, preload, kp, static_mesh, h,
+                     np.zeros((nb, 5, 5)), False, forces, np.empty(5), np.empty(5), np.empty((5, 5)))
+    return h, forces
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def integrate(n_steps, step0, dt, damping, d_inv, u, ut, p, ua, pm, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
               cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp, wav_phase,
               geom, hand, preload, kp, mesh_hz, mesh_shape, k_mean, static_mesh, tol, max_iter,
-              reuse_tangent, refresh_ratio, eta, deta, ddeta, y, h_hist, lu, piv, jinv, factored,
+              reuse_tangent, refresh_ratio, eta, deta, ddeta, h_hist, jinv, factored,
               taps, ring, ring_pos, first_out_step, steps_per_sample, out, stats):
     """Advance ``n_steps`` Newmark steps from step index ``step0``; state arrays are updated in place.
 
-    ``omega2``, ``damping``, ``d_inv``, ``u``, ``ut`` and ``ua`` hold the m
-    dynamic modes only. The massless part of the response (static correction
-    vectors, ω² η = −Uᵀ h, and the static feedthrough of prewarped modes) has no
-    state: it enters through ``p`` alone; its share of the bearing x, y, z
-    displacements is recorded separately so that its acceleration can be
-    formed after decimation (differentiating it here would amplify the Newton
-    error).
+    ``damping`` (2 ζ̃ ω̃), ``d_inv``, ``u``, ``ut`` (= uᵀ, for contiguous loops) and
+    ``ua`` (the modes at the bearing x, y, z) hold the m dynamic modes; ``p``
+    includes the massless part, ``pm`` (12 × r) gives its share of the bearing
+    x, y, z displacements. State: ``eta, deta, ddeta`` (modal), ``h_hist`` (h of
+    the last three steps, for the predictor), ``jinv`` and ``factored[0]``
+    (the explicit inverse of the tangent, valid when 1; only with
+    ``reuse_tangent``), ``ring`` and ``ring_pos`` (the filter's history).
 
-    Returns ``(status, step, residual)``; ``status`` is :data:`OK`,
-    :data:`NOT_CONVERGED` or :data:`NOT_FINITE`. Every step records, per
-    bearing, x, y, z (m), ax, ay, az (m/s²), the radial force magnitude
-    √(Fx² + Fy²) and the axial force Fz (N) of the balls on the inner ring into
-    the ring buffer ``ring`` (len(taps), 4·N_OUT; position ``ring_pos[0]``);
-    followed by the 12 massless displacements −``pm`` h (bearing x, y, z); the
-    FIR anti-alias filter ``taps`` is applied at every
-    ``steps_per_sample``-th step from ``first_out_step`` on, and the filtered
-    sample is written to ``out[i]``, ``i = (step − first_out_step) //
-    steps_per_sample`` (decimation without storing the internal-rate record).
-    ``stats`` accumulates [Newton iterations, factorisations, force
-    evaluations]. ``factored[0]`` says whether ``jinv`` holds a valid tangent.
+    Every step records, per bearing, x, y, z (m), the Newmark accelerations
+    ax, ay, az of the dynamic modes (m/s², corrected and completed with the
+    massless part after decimation), the radial force magnitude √(Fx² + Fy²)
+    and the axial force Fz (N) of the balls on the inner ring, then the 12
+    massless displacements −``pm`` h, into ``ring`` (len(taps), 4·N_OUT + 12).
+    The FIR ``taps`` is applied at every ``steps_per_sample``-th step from
+    ``first_out_step`` on and the filtered sample written to ``out[i]``,
+    ``i = (step − first_out_step) // steps_per_sample`` (decimation without an
+    internal-rate record). ``stats`` accumulates [Newton iterations,
+    factorisations].
+
+    Returns
+    -------
+    (status, step, correction)
+        :data:`OK`, or :data:`NOT_CONVERGED` / :data:`NOT_FINITE` with the step
+        that failed and the size of its last Newton correction.
     """
-    m = omega2.shape[0]
+    m = d_inv.shape[0]
     r = u.shape[1]
     nb = qs_b.shape[0]
     z = cos_base.shape[0]
     a0 = 4.0 / (dt * dt)
     a1 = 2.0 / dt
     a2 = 4.0 / dt
+    if ring.shape[1] != N_OUT * nb + pm.shape[0] or out.shape[1] != ring.shape[1] or taps.shape[0] != ring.shape[0]:
+        raise ValueError("integrate: ring, out, taps and pm do not fit together")
     bt = np.empty(m)
     cvec = np.empty(r)
+    y = np.empty(r)
+    lu = np.empty((r, r))
+    piv = np.empty(r, np.int64)
     h = np.empty(r)
     hmat = np.zeros((nb, 5, 5))
     fvec = np.empty(r)
@@ -204,7 +234,7 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, pm, y_sc
     cpsi = np.empty((nb, z))
     spsi = np.empty((nb, z))
     eta_new = np.empty(m)
-    ypred = np.empty(r)
+    hpred = np.empty(r)
     col = np.empty(r)
     ntaps = taps.shape[0]
     ncol = ring.shape[1]
@@ -225,28 +255,26 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, pm, y_sc
             _ball_kinematics(t, cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate,
                              wav_amp, wav_phase, cpsi, spsi, wav)
         kv = k_mean * mesh_stiffness_at(t, mesh_hz, mesh_shape)
-        # predictor: linear extrapolation of the nonlinear coordinates
         # predictor: the step equation y = c − P h(y) solved with the bearing terms
         # extrapolated from the last three steps and the mesh term, which is linear
         # in y_g with the known kv(t), solved exactly
         rg = r - 1
         for k in range(rg):
-            ypred[k] = 3.0 * h_hist[0, k] - 3.0 * h_hist[1, k] + h_hist[2, k]
+            hpred[k] = 3.0 * h_hist[0, k] - 3.0 * h_hist[1, k] + h_hist[2, k]
         s = cvec[rg] - p[rg, rg] * kv * static_mesh
         for j in range(rg):
-            s -= p[rg, j] * ypred[j]
+            s -= p[rg, j] * hpred[j]
         yg = s / (1.0 + p[rg, rg] * kv)
-        ypred[rg] = kv * (yg + static_mesh)
+        hpred[rg] = kv * (yg + static_mesh)
         for k in range(r):
             s = cvec[k]
             for j in range(r):
-                s -= p[k, j] * ypred[j]
+                s -= p[k, j] * hpred[j]
             y[k] = s
         converged = False
         dy_prev = 0.0
         res = 0.0
         for it in range(max_iter):
-            stats[2] += 1
             refresh = (factored[0] == 0) or (not reuse_tangent)
             _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, preload, kp,
                              static_mesh, h, hmat, refresh, forces, q5, fb, kb)
@@ -293,14 +321,17 @@ def integrate(n_steps, step0, dt, damping, omega2, d_inv, u, ut, p, ua, pm, y_sc
                         s += jinv[k, j] * fvec[j]
                     col[k] = s
             res = 0.0
+            finite = True
             for k in range(r):
                 y[k] -= col[k]
                 e = abs(col[k]) * y_scale[k]
                 if e > res:
                     res = e
-            if not (res < 1e300):
+                if not (e < 1e300):  # NaN compares false: it would never raise the maximum
+                    finite = False
+            if not finite:
                 factored[0] = 0
-                return NOT_FINITE, step0 + n, res
+                return NOT_FINITE, step0 + n, math.inf
             if res <= tol:
                 converged = True
                 break

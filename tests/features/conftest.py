@@ -1,6 +1,6 @@
 """Shared helpers of the feature tests: a machine-frequency dict from closed-form kinematics.
 
-The kinematics are those of PHYSICS.md section 1 (Harris & Kotzalas, outer ring fixed),
+The kinematics are those of docs/model.md §2 (Harris & Kotzalas, outer ring fixed),
 written out here independently of the package: fc = fi/2 (1 - gamma),
 fb = Dm/(2 Db) (1 - gamma**2) fi, BPFO = Z fc, BPFI = Z (fi - fc),
 gamma = Db cos(alpha0) / Dm, for the paper's bearing (Z = 10, Db = 12.7 mm,

@@ -1,4 +1,5 @@
-"""Characteristic lines of the machine: values against PHYSICS.md tables, stable names."""
+"""Characteristic lines of the machine: values against closed-form kinematics and the waviness
+table (docs/model.md §2, §5), stable names."""
 import math
 
 import pytest
@@ -14,7 +15,7 @@ def by_name(lines):
 def test_input_bearing_lines_match_physics_tables(machine):
     cl = channel_lines(machine, "B1")
     f = by_name(cl.rate)
-    # PHYSICS.md 1.2 (fi = 20 Hz) and 4.2
+    # docs/model.md §2 table (fi = 20 Hz) and §5.3
     expected = {
         "f1x_in": 20.0, "f1x_out": 20 * 26 / 157, "fc_in": 8.2144, "fb_in": 53.361,
         "fb2x_in": 106.72, "bpfo_in": 82.144, "bpfi_in": 117.856,
@@ -41,7 +42,7 @@ def test_input_bearing_lines_match_physics_tables(machine):
 
 def test_output_bearing_lines(machine):
     f = by_name(channel_lines(machine, "B3").rate)
-    # PHYSICS.md 1.2, output shaft 3.3121 Hz
+    # docs/model.md §2 table, output shaft 3.3121 Hz
     for name, hz in {"fc_out": 1.3603, "fb_out": 8.8368, "fb2x_out": 17.674,
                      "bpfo_out": 13.603, "bpfi_out": 19.518}.items():
         assert f[name] == pytest.approx(hz, abs=0.001), name

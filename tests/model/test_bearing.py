@@ -411,14 +411,15 @@ def test_bearing_force_input_errors():
 
 
 # --------------------------------------------------------------------------- preload
-PRELOAD_TABLE = [   # PHYSICS.md section 3.6, Kp = 1.2309e10
+PRELOAD_TABLE = [   # docs/model.md §4.6: closed forms computed independently, Kp = 1.2309e10
     # dp_um, Fa0, Q, Delta_um, alpha_deg, k_r, k_a, k_tilt
     (5, "20.2", "10.7", "0.91", "10.83", "8.51e7", "6.46e6", "3.96e3"),
     (10, "63.0", "31.7", "1.88", "11.46", "1.22e8", "1.07e7", "6.56e3"),
     (20, "214.7", "97.5", "3.97", "12.72", "1.75e8", "1.99e7", "1.22e4"),
     (40, "841.5", "321.2", "8.80", "15.19", "2.55e8", "4.42e7", "2.72e4"),
-    # PHYSICS.md prints k_r = 3.20e8 here; the stiffness is 3.1945e8 N/m (the closed form
-    # below agrees), which rounds to 3.19e8: a double-rounding slip of the table.
+    # the hand-computed table this row was first typed from printed k_r = 3.20e8; the stiffness
+    # is 3.1945e8 N/m (the closed form below agrees), which rounds to 3.19e8 (as docs/model.md
+    # §4.6 prints it): a double-rounding slip of that table.
     (60, "2043", "675.7", "14.44", "17.60", "3.19e8", "7.76e7", "4.78e4"),
 ]
 COLUMNS = ("Fa0", "Q", "Delta", "alpha", "k_r", "k_a", "k_tilt")

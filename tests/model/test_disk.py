@@ -24,7 +24,7 @@ G = E / (2 * (1 + NU))
 )
 def test_gear_body_numbers_of_physics_reference(radius_m, mass, ip, idia):
     m, p, d = solid_disk_inertia(radius_m, 0.040, 7800.0)
-    # the reference numbers are rounded to 3-4 significant digits
+    # the numbers of docs/model.md §7.3 are rounded to 3-4 significant digits
     assert m == pytest.approx(mass, rel=2e-3)
     assert p == pytest.approx(ip, rel=2e-3)
     if idia is not None:

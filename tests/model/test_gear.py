@@ -1,5 +1,5 @@
 """Tests of faultgen.model.gear against closed-form involute geometry, statics and
-the reference numbers of the physics notes (paper Table 1 gear pair: m_n = 4 mm,
+the closed-form numbers of docs/model.md §6 (paper Table 1 gear pair: m_n = 4 mm,
 alpha_n = 20 deg, b = 40 mm, beta_b = 30 deg, teeth 26/157 and 18/18)."""
 import math
 
@@ -24,7 +24,7 @@ def pair(request):
 # ---------------------------------------------------------------- geometry
 
 # (quantity, value for 26/157, value for 18/18, absolute tolerance) from the
-# physics notes, §5.1 table, beta_b = 30 deg; tolerances = half the last digit.
+# docs/model.md §6.1 table (worked out by hand), beta_b = 30 deg; tolerances = half the last digit.
 GEOMETRY = {
     "helix_angle_deg": (32.147, 32.147, 5e-4),
     "transverse_pressure_angle_deg": (23.262, 23.262, 5e-4),
@@ -426,7 +426,7 @@ def test_contact_length_mean_min_max(teeth, mean_mm, lo, hi):
     assert (L.max() - L.min()) / L.mean() == pytest.approx(gear.contact_length_peak_to_peak(p), rel=1e-4)
 
 
-# harmonic amplitudes n = 1..4 of L/L_mean (physics notes §5.4 table, 4 decimals)
+# harmonic amplitudes n = 1..4 of L/L_mean (docs/model.md §6.4 table, 4 decimals)
 HARMONICS = {(26, 157): [0.0658, 0.0148, 0.0009, 0.0035], (18, 18): [0.0545, 0.0226, 0.0020, 0.0004]}
 
 

@@ -142,7 +142,7 @@ def timoshenko_free_free_hz(length, do, di=0.0, count=3):
 
 
 def test_reference_formulas_reproduce_physics_numbers():
-    """The test's closed forms give the numbers published in the physics reference."""
+    """The test's closed forms give the numbers listed in docs/model.md §7.4."""
     eb = [euler_bernoulli_ss_hz(n, L, D) for n in range(1, 5)]
     np.testing.assert_allclose(eb, [112.81, 451.24, 1015.28, 1804.95], atol=0.006)
     ts = [timoshenko_ss_hz(n, L, D) for n in range(1, 5)]

@@ -1,8 +1,9 @@
 """The assembled gear–bearing system against independent references.
 
-Numbers: PHYSICS.md §5.2–5.3 (mesh loads, static deflection Fn/k̄, rigid-body
-mode), the paper's Table 2 for modes 2–5 (10 %), equilibrium of the applied
-loads (statics), the symmetric bearing pair under preload (§3.6).
+Numbers: closed-form mesh loads, static deflection Fn/k̄ and rigid-body mode
+(docs/model.md §6.2–6.3), the paper's Table 2 for modes 2–5 (10 %), equilibrium
+of the applied loads (statics), the symmetric bearing pair under preload
+(docs/model.md §4.6).
 """
 
 import numpy as np
@@ -35,7 +36,7 @@ def test_static_equilibrium_balances_the_applied_loads(paper):
     # the applied torques have no net force; the mesh forces on pinion and gear cancel:
     # so the bearing forces of the whole train sum to zero in x, y, z
     assert np.allclose(fb[:, :3].sum(axis=0), 0.0, atol=1e-6 * np.abs(fb).max())
-    # per shaft: the bearings carry the mesh force Fn n (PHYSICS.md §5.2-5.3)
+    # per shaft: the bearings carry the mesh force Fn n (docs/model.md §6.2–6.3)
     pair = paper.gear_pair
     loads = gear.mesh_loads(pair, 300.0)
     k_mesh = paper.mesh_stiffness_n_m * paper.static.mesh_deflection_m  # the mesh force, N
@@ -58,7 +59,7 @@ def test_preloaded_pairs_give_no_net_force_without_load():
     fb = system.static.bearing_force
     for pair in ((0, 1), (2, 3)):
         assert np.allclose(fb[pair[0], :3] + fb[pair[1], :3], 0.0, atol=1e-6)
-        # back-to-back: each bearing pushes with the preload force Fa0 = 214.7 N (PHYSICS.md §3.6)
+        # back-to-back: each bearing pushes with the preload force Fa0 = 214.7 N (docs/model.md §4.6)
         assert abs(fb[pair[0], 2]) == pytest.approx(214.7, rel=0.02)
 
 
@@ -106,3 +107,11 @@ def test_static_solve_without_preload_converges():
     fn = gear.mesh_loads(system.gear_pair, 300.0)["normal_force_n"]
     assert static.mesh_deflection_m == pytest.approx(fn / system.mesh_stiffness_n_m, rel=1e-6)
     assert np.all(np.isfinite(static.displacement_m))
+
+
+def test_trapezoid_mesh_stiffness_from_the_recipe():
+    """The paper's literal trapezoid, with the peak-to-peak the recipe asks for."""
+    system = assemble(load_recipe(UNITY, {"gear.mesh_stiffness_model": "trapezoid",
+                                          "gear.trapezoid_peak_to_peak": 0.1}))
+    assert system.mesh_shape.max() - system.mesh_shape.min() == pytest.approx(0.1, rel=1e-3)
+    assert system.mesh_shape.mean() == pytest.approx(1.0, abs=1e-12)

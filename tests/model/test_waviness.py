@@ -274,8 +274,8 @@ def terms_for(kind, l, **extra):
     ("ball", 2, "axial"), ("ball", 4, "axial"),
 ])
 def test_quasi_static_waviness_line(kind, l, direction):
-    """PHYSICS 4.3, pure preload: the dominant line of Fx (radial) or Fz (axial) is the
-    one the theory predicts."""
+    """docs/model.md §5.3 (quasi-static check), pure preload: the dominant line of Fx
+    (radial) or Fz (axial) is the one the theory predicts."""
     forces = bearing_forces_over_time(terms_for(kind, l))
     theory = waviness_lines_hz(kind, l, Z, FI, FC, FB, max_k=1)
     column = 0 if direction == "radial" else 2
@@ -297,7 +297,7 @@ def test_quasi_static_odd_ball_order_excites_nothing():
 def test_quasi_static_healthy_bearing_is_steady_under_preload():
     forces = bearing_forces_over_time(empty_terms(Z))
     assert np.max(np.ptp(forces, axis=0)) < 1e-9
-    assert forces[0, 2] == pytest.approx(-63.04, abs=0.01)      # PHYSICS 3.6, dp = 10 um
+    assert forces[0, 2] == pytest.approx(-63.04, abs=0.01)      # docs/model.md §4.6 table, dp = 10 um
 
 
 def test_quasi_static_combined_load_moves_axial_line_into_radial():

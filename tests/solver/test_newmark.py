@@ -37,7 +37,7 @@ def modal_args(omega, zeta, dt, force_amplitude=0.0, force_hz=1.0, record_gain=N
     tau = np.arange(4096) / 4096
     k_mean = force_amplitude / (EPS * DELTA_S)
     return dict(
-        dt=dt, damping=damping, omega2=omega ** 2, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T),
+        dt=dt, damping=damping, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T),
         p=np.ascontiguousarray(u.T @ (d_inv[:, None] * u)), ua=np.zeros((12, m)), pm=np.zeros((12, R)),
         y_scale=np.ones(R), hertz=False, qs_b=np.zeros((4, 5)), qs_xyz=np.zeros((4, 3)),
         fb0=np.zeros((4, 5)), kb0=np.zeros((4, 5, 5)), cage_rate=np.zeros(4),
@@ -51,14 +51,15 @@ def modal_args(omega, zeta, dt, force_amplitude=0.0, force_hz=1.0, record_gain=N
 
 def run(args, n_steps, eta0=None, deta0=None, per_step=False):
     m, r = args["u"].shape
-    state = sim._State(m, r, 1, sim.N_RECORD)
+    state = sim._State(m, r, 1)
     if eta0 is not None:
         state.eta[:] = eta0
     if deta0 is not None:
         state.deta[:] = deta0
     # consistent initial acceleration: f(0) - c v - w^2 eta
     f0 = -args["k_mean"] * EPS * DELTA_S * (args["mesh_shape"][0] - 1.0)
-    state.ddeta[:] = f0 - args["damping"] * state.deta - args["omega2"] * state.eta
+    omega2 = 1.0 / args["d_inv"] - 4.0 / args["dt"] ** 2 - 2.0 / args["dt"] * args["damping"]
+    state.ddeta[:] = f0 - args["damping"] * state.deta - omega2 * state.eta
     out = np.zeros((n_steps, sim.N_RECORD))
     if not per_step:
         status = sim._kernel_call(args, state, n_steps, 0, out, first_out_step=1)
@@ -140,7 +141,7 @@ def test_prewarp_puts_the_discrete_resonance_at_the_physical_frequency():
     closed-form steady-state amplitude A/(2ζω²) within 1 %; the plain one does not."""
     omega, zeta, dt, amplitude = 2 * np.pi * 1000.0, 0.02, 0.6 / (2 * np.pi * 1000.0), 1.0
     target = amplitude / (2 * zeta * omega ** 2)
-    w, z, g = sim.prewarp(np.array([omega]), zeta, dt)
+    w, z, g, _ = sim.prewarp(np.array([omega]), zeta, dt)
     results = {}
     for name, (om, ze, gain) in {"plain": ([omega], [zeta], 1.0), "prewarp": (w, z, g[0])}.items():
         args = modal_args(om, ze, dt, amplitude, 1000.0, record_gain=np.sqrt([gain]))
