@@ -47,7 +47,7 @@ def kernel_speed(overrides: dict, duration_s: float = 10.0, reuse_tangent: bool 
     m, r = args["u"].shape
     best, stats = np.inf, None
     for _ in range(repeat):
-        state = sim._State(m, r, len(args["taps"]), sim.N_RECORD)
+        state = sim._State(m, r, len(args["taps"]))
         sim._initial_acceleration(args, state)
         out = np.zeros((n_steps // k + 1, sim.N_RECORD))
         t0 = time.perf_counter()
@@ -99,19 +99,15 @@ def _ivp_model(duration_s: float):
                                  "simulation.static_correction": False, "simulation.mode_cutoff_hz": 4000.0})
     system, recipe = sim._resolve(recipe, None)
     newmark_args = sim.prepare(system, recipe)
-    prewarp = sim.PREWARP
-    sim.PREWARP = False  # the continuous equations of motion
-    try:
-        ode_args = sim.prepare(system, recipe)
-    finally:
-        sim.PREWARP = prewarp
+    ode_args = sim.prepare(system, recipe, prewarped=False)  # the continuous equations of motion
     return recipe, ode_args, newmark_args
 
 
 def _make_rhs(a):
     from numba import njit
 
-    omega2, damping, u, ut = a["omega2"], a["damping"], a["u"], a["ut"]
+    damping, u, ut = a["damping"], a["u"], a["ut"]
+    omega2 = 1.0 / a["d_inv"] - 4.0 / a["dt"] ** 2 - 2.0 / a["dt"] * damping  # from D = a0 + a1 c + ω²
     qs_b, fb0, kb0 = a["qs_b"], a["fb0"], a["kb0"]
     cage_rate, cos_base, sin_base = a["cage_rate"], a["cos_base"], a["sin_base"]
     wo, wc, wr, wa, wp = a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"]
@@ -158,7 +154,7 @@ def solve_ivp_comparison(duration_s: float = 0.05) -> dict:
     wall_ivp = time.perf_counter() - t0
     y_ivp = (a["ut"] @ sol.y[:m])[0]
     # the kernel on the same model, recording every internal step
-    state = sim._State(m, r, 1, sim.N_RECORD)
+    state = sim._State(m, r, 1)
     sim._initial_acceleration(a_nm, state)
     out = np.zeros((len(t_eval), sim.N_RECORD))
     args = dict(a_nm, taps=np.ones(1), steps_per_sample=1)
