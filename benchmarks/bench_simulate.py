@@ -93,85 +93,11 @@ def compile_time() -> float:
 
 
 # --------------------------------------------------------------------------- solve_ivp comparison
-def _ivp_model(duration_s: float):
-    """The modal ODE (modes to 4 kHz, no static correction): plain for LSODA, prewarped for Newmark."""
-    recipe = load_recipe(UNITY, {"simulation.duration_s": duration_s, "simulation.settle_s": 0.0,
-                                 "simulation.static_correction": False, "simulation.mode_cutoff_hz": 4000.0})
-    system, recipe = sim._resolve(recipe, None)
-    newmark_args = sim.prepare(system, recipe)
-    ode_args = sim.prepare(system, recipe, prewarped=False)  # the continuous equations of motion
-    return recipe, ode_args, newmark_args
-
-
-def _make_rhs(a):
-    from numba import njit
-
-    damping, u, ut = a["damping"], a["u"], a["ut"]
-    omega2 = 1.0 / a["d_inv"] - 4.0 / a["dt"] ** 2 - 2.0 / a["dt"] * damping  # from D = a0 + a1 c + ω²
-    qs_b, fb0, kb0 = a["qs_b"], a["fb0"], a["kb0"]
-    cage_rate, cos_base, sin_base = a["cage_rate"], a["cos_base"], a["sin_base"]
-    wo, wc, wr, wa, wp = a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"]
-    geom, hand, preload, kp = a["geom"], a["hand"], a["preload"], a["kp"]
-    mesh_hz, mesh_shape, k_mean, static_mesh = a["mesh_hz"], a["mesh_shape"], a["k_mean"], a["static_mesh"]
-    m, r = u.shape
-    nb, z = 4, len(cos_base)
-    nonlinear_terms, ball_kinematics, mesh_at = newmark._nonlinear_terms, newmark._ball_kinematics, newmark.mesh_stiffness_at
-
-    @njit(cache=False)
-    def rhs(t, x):
-        eta = x[:m]
-        deta = x[m:]
-        y = ut @ eta
-        cpsi = np.empty((nb, z))
-        spsi = np.empty((nb, z))
-        wav = np.zeros((nb, 5, z))
-        ball_kinematics(t, cage_rate, cos_base, sin_base, wo, wc, wr, wa, wp, cpsi, spsi, wav)
-        kv = k_mean * mesh_at(t, mesh_hz, mesh_shape)
-        h = np.empty(r)
-        nonlinear_terms(y, kv, True, qs_b, fb0, kb0, cpsi, spsi, wav, geom, hand, preload, kp, static_mesh,
-                        h, np.zeros((nb, 5, 5)), False, np.zeros((nb, 5)), np.empty(5), np.empty(5),
-                        np.empty((5, 5)))
-        out = np.empty(2 * m)
-        out[:m] = deta
-        out[m:] = -damping * deta - omega2 * eta - u @ h
-        return out
-
-    return rhs
-
-
 def solve_ivp_comparison(duration_s: float = 0.05) -> dict:
-    """The same ODE by LSODA and by the Newmark kernel: wall times and agreement of B1 x."""
-    from scipy.integrate import solve_ivp
+    """The same ODE (modes to 4 kHz, no static correction) by LSODA and by the Newmark kernel."""
+    from faultgen.solver.reference import compare_with_solve_ivp
 
-    recipe, a, a_nm = _ivp_model(duration_s)
-    rhs = _make_rhs(a)
-    m, r = a["u"].shape
-    x0 = np.zeros(2 * m)
-    rhs(0.0, x0)  # compile
-    t_eval = a["dt"] * np.arange(1, int(round(duration_s / a["dt"])) + 1)
-    t0 = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), x0, method="LSODA", t_eval=t_eval, rtol=1e-6, atol=1e-14)
-    wall_ivp = time.perf_counter() - t0
-    y_ivp = (a["ut"] @ sol.y[:m])[0]
-    # the kernel on the same model, recording every internal step
-    state = sim._State(m, r, 1)
-    sim._initial_acceleration(a_nm, state)
-    out = np.zeros((len(t_eval), sim.N_RECORD))
-    args = dict(a_nm, taps=np.ones(1), steps_per_sample=1)
-    t0 = time.perf_counter()
-    sim._kernel_call(args, state, len(t_eval), 0, out, first_out_step=1)
-    wall_nm = time.perf_counter() - t0
-    y_nm = out[:, 0] - a["qs_xyz"][0, 0]
-    # compare in the output band (the same zero-phase low-pass on both)
-    from scipy.signal import butter, sosfiltfilt
-
-    sos = butter(6, 2000.0, fs=1.0 / a["dt"], output="sos")
-    lp_ivp, lp_nm = sosfiltfilt(sos, y_ivp), sosfiltfilt(sos, y_nm)
-    scale = np.abs(lp_ivp - lp_ivp.mean()).max()
-    return {"simulated_s": duration_s, "lsoda_wall_s": wall_ivp, "lsoda_rhs_evaluations": int(sol.nfev),
-            "newmark_wall_s": wall_nm, "speed_ratio": wall_ivp / wall_nm,
-            "band_limit_hz": 2000.0, "internal_rate_hz": 1.0 / a["dt"], "modes": m,
-            "max_difference_relative": float(np.abs(lp_ivp - lp_nm).max() / scale)}
+    return compare_with_solve_ivp(load_recipe(UNITY, {"simulation.mode_cutoff_hz": 4000.0}), duration_s)
 
 
 def main(quick: bool = False) -> dict:
