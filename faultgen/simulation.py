@@ -288,7 +288,8 @@ def anti_alias_filter(steps_per_sample: int) -> np.ndarray:
     k = steps_per_sample
     if k == 1:
         return np.ones(1)
-    numtaps, beta = scipy.signal.kaiserord(80.0, 0.4 / k)  # transition 0.4..0.6 fs_out, Nyquist units
+    # 85 dB asked of the Kaiser estimate, which falls a little short of it: >= 80 dB delivered
+    numtaps, beta = scipy.signal.kaiserord(85.0, 0.4 / k)  # transition 0.4..0.6 fs_out, Nyquist units
     half = -(-(numtaps - 1) // 2)
     taps = scipy.signal.firwin(2 * half + 1, 1.0 / k, window=("kaiser", beta))
     taps[np.abs(taps) < 1e-12 * np.abs(taps).max()] = 0.0  # the sinc's zeros (half-band for k = 2): skipped

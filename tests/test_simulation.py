@@ -74,25 +74,38 @@ ACCEPTANCE = [
 ]
 
 
+def excess_peak_hz(faulty, healthy, channel, lo_hz=30.0, hi_hz=300.0):
+    """Frequency of the largest excess of the faulty over the healthy amplitude spectrum."""
+    f, a = spectrum(faulty.channels[channel], faulty.fs_hz)
+    _, b = spectrum(healthy.channels[channel], healthy.fs_hz)
+    sel = (f >= lo_hz) & (f <= hi_hz)
+    return float(f[sel][np.argmax((a - b)[sel])])
+
+
 @pytest.mark.parametrize("kind, order, freq, channels, ratio", ACCEPTANCE,
                          ids=[f"{a[0]}-l{a[1]}" for a in ACCEPTANCE])
 def test_waviness_lines_against_the_waviness_table(kin, kind, order, freq, channels, ratio):
-    """docs/model.md §5: the line of each waviness type and order on B1 of unity.toml at 20 Hz."""
+    """The waviness table (docs/model.md §5): each waviness type and order on B1 of
+    unity.toml at 20 Hz puts its largest new line at the predicted frequency, far above the
+    healthy level (a wrong formula, e.g. the paper's Z(fi-fc)+fc for l = 11, or 9(fi-fc) for
+    l = 9, or 2fb +- fc for the in-phase balls, fails the first assertion)."""
     amplitude = 1e-6 if kind == "ball" else 5e-6  # Table 1
     faulty = run(fault__type=kind, fault__order=order, fault__amplitude_m=amplitude)
     healthy = run()
     f = freq(kin)
+    bin_hz = faulty.fs_hz / faulty.n_samples
     for ch in channels:
+        assert abs(excess_peak_hz(faulty, healthy, ch) - f) <= 1.5 * bin_hz, (ch, f)
         assert line(faulty, ch, f) >= ratio * line(healthy, ch, f), (ch, f)
 
 
 def test_inner_l9_mesh_sidebands(kin):
-    """Feng ± fd (fd = Z(fi − fc) − fi) for inner waviness l = 9, ≥ 3x the healthy level."""
+    """Feng ± fd (fd = Z(fi − fc) − fi) for inner waviness l = 9: ≥ 100x the healthy level."""
     faulty, healthy = run(fault__type="inner", fault__order=9), run()
     fd = kin["z"] * (kin["fi"] - kin["fc"]) - kin["fi"]
     for f in (kin["feng"] - fd, kin["feng"] + fd):
         best = max(line(faulty, ch, f) / line(healthy, ch, f) for ch in RADIAL + AXIAL)
-        assert best >= 3.0, f
+        assert best >= 100.0, f
 
 
 def test_mesh_ball_pass_modulation_needs_hertz_bearings(kin):
@@ -100,8 +113,31 @@ def test_mesh_ball_pass_modulation_needs_hertz_bearings(kin):
     hertz, spring = run(), run(simulation__bearing_model="spring")
     for f in (kin["feng"] - kin["z"] * kin["fc"], kin["feng"] + kin["z"] * kin["fc"]):
         for ch in RADIAL:
-            assert line(hertz, ch, f) >= 5 * line(spring, ch, f)
-            assert line(hertz, ch, f) >= 10 * floor(hertz, ch, f)
+            assert line(hertz, ch, f) >= 1e4 * line(spring, ch, f)
+            assert line(hertz, ch, f) >= 100 * floor(hertz, ch, f)
+
+
+@pytest.mark.parametrize("path, bearing", [(UNITY, "B2"), (UNITY, "B3"), (PAPER, "B3"), (PAPER, "B4")])
+def test_a_fault_on_any_bearing_shows_at_that_bearing_with_its_shafts_kinematics(path, bearing):
+    """Inner l = 9 on B2..B4: the line Z(fi − fc) − fi of that bearing's own shaft (the output
+    shaft of 26/157 turns at 3.31 Hz the other way) in that bearing's channels."""
+    m = machine_frequencies(load_recipe(path))["bearings"][bearing]
+    fd = m["ball_count"] * (m["shaft_hz"] - m["cage_hz"]) - m["shaft_hz"]
+    faulty = run(path, fault__type="inner", fault__order=9, fault__bearing=bearing)
+    healthy = run(path)
+    ch = f"{bearing.lower()}_x_m"
+    assert line(faulty, ch, fd) >= 1e3 * line(healthy, ch, fd), (bearing, fd)
+    lo = 5.0 if fd < 30 else 30.0
+    bin_hz = faulty.fs_hz / faulty.n_samples
+    assert abs(excess_peak_hz(faulty, healthy, ch, lo, 300.0) - fd) <= 1.5 * bin_hz
+
+
+def test_the_mean_of_the_signals_is_the_static_equilibrium():
+    """Averaged over the run, the bearings carry the static loads: the input-shaft bearings
+    the mesh thrust Fa = Fn sin(beta_b) (4434.1 N for 18/18 at 300 N m, docs/model.md §6.2)."""
+    s = run()
+    fa = -(s.channels["b1_axial_force_n"].astype(float).mean() + s.channels["b2_axial_force_n"].astype(float).mean())
+    assert abs(fa) == pytest.approx(4434.1, rel=2e-3)
 
 
 def test_paper_gear_mesh_and_ball_pass_lines_of_both_shafts():
@@ -204,11 +240,33 @@ def test_noise_has_the_requested_snr():
         assert snr == pytest.approx(10.0, abs=0.3)
 
 
-def test_newton_failure_is_a_clear_error_and_writes_nothing(tmp_path):
-    recipe = load_recipe(UNITY, {"simulation.duration_s": 0.05, "simulation.settle_s": 0.0,
-                                 "simulation.max_newton_iterations": 2, "simulation.newton_tolerance_m": 1e-20})
+def test_newton_failure_is_a_clear_error_and_the_cli_writes_nothing(tmp_path):
+    from faultgen.cli import main
+
+    ov = {"simulation.duration_s": 0.05, "simulation.settle_s": 0.0,
+          "simulation.max_newton_iterations": 2, "simulation.newton_tolerance_m": 1e-20}
     with pytest.raises(SimulationError, match=r"at step \d+ \(t = [0-9.]+ s\); largest correction"):
-        simulate(recipe)
+        simulate(load_recipe(UNITY, ov))
+    out = tmp_path / "r.parquet"
+    assert main(["simulate", UNITY, *[a for k, v in ov.items() for a in ("--set", f"{k}={v}")],
+                 "--out", str(out), "--quiet"]) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_diverging_state_is_reported_not_written():
+    """A NaN in the state is caught at the step where it appears (NOT_FINITE), not after the run."""
+    from faultgen import simulation as sim
+    from faultgen.model.system import build_system
+    from faultgen.solver import newmark
+
+    recipe = load_recipe(UNITY, {"simulation.duration_s": 0.01, "simulation.settle_s": 0.0})
+    args = sim.prepare(build_system(recipe), recipe)
+    m, r = args["u"].shape
+    state = sim._State(m, r, 1)
+    state.eta[0] = np.nan
+    out = np.zeros((10, sim.N_RECORD))
+    status, step, _ = sim._kernel_call(dict(args, taps=np.ones(1), steps_per_sample=1), state, 10, 0, out)
+    assert status == newmark.NOT_FINITE and step == 0
 
 
 def test_a_scenario_may_not_change_the_system():
@@ -217,3 +275,36 @@ def test_a_scenario_may_not_change_the_system():
     system = build_system(load_recipe(UNITY))
     with pytest.raises(InputError, match="geometry, load or modal"):
         simulate(system, {"operating.input_torque_nm": 100.0})
+
+
+@pytest.mark.parametrize("k", [2, 4])
+def test_anti_alias_filter_response(k):
+    """Flat (±0.01 dB) to 0.4 fs_out, ≥ 80 dB down from 0.6 fs_out, where folding would land in band."""
+    import scipy.signal
+
+    from faultgen.simulation import anti_alias_filter
+
+    taps = anti_alias_filter(k)
+    fs_int = 10000.0 * k
+    f, h = scipy.signal.freqz(taps, worN=8192, fs=fs_int)
+    db = 20 * np.log10(np.maximum(np.abs(h), 1e-300))
+    assert np.all(np.abs(db[f <= 4000.0]) < 0.01)
+    assert np.all(db[f >= 6000.0] < -80.0)
+
+
+def test_a_tone_above_the_output_nyquist_does_not_alias_into_the_band():
+    """Through the kernel's own decimation: a 7 kHz force on one mode (internal 20 kHz, output
+    10 kHz) would fold to 3 kHz; what arrives there is ≥ 80 dB below the tone."""
+    import scipy.signal
+
+    from faultgen.simulation import anti_alias_filter
+
+    fs_int, k = 20000.0, 2
+    t = np.arange(40000) / fs_int
+    x = np.cos(2 * np.pi * 7000.0 * t) + 1e-3 * np.cos(2 * np.pi * 1000.0 * t)
+    y = scipy.signal.lfilter(anti_alias_filter(k), 1.0, x)[::k]
+    f, a = spectrum(y[2000:], fs_int / k)
+    folded = a[np.argmin(np.abs(f - 3000.0))]
+    in_band = a[np.argmin(np.abs(f - 1000.0))]
+    assert in_band == pytest.approx(1e-3, rel=0.01)
+    assert folded < 1e-4 * 1.0

@@ -93,11 +93,34 @@ def test_modal_basis_is_orthonormal_and_diagonalises_the_stiffness(paper):
     assert np.all(basis.frequencies_hz[basis.is_correction] > 10000.0)
 
 
-def test_mesh_energy_fraction_is_a_fraction(paper):
+def test_modes_of_the_reference_geometry():
+    """An independent modal computation of the paper's transmission, made outside this code
+    (docs/model.md §10.3: shafts 40/90 mm, bearings at the shaft ends, wheel body 15 % of a
+    solid disk, δp = 20 µm, k̄ = 6.5e8 N/m), gave 0, 95.5, 102.4, 159.7, 162.1, 212.6, 426.5,
+    444.7, 463.7 Hz; our assembly of the same data must give the same nine modes."""
+    recipe = load_recipe(PAPER, {"shafts.input_diameter_m": 0.040, "shafts.output_diameter_m": 0.090,
+                                 "shafts.input_bearing_positions_m": [0.0, 0.85],
+                                 "shafts.output_bearing_positions_m": [0.0, 0.85],
+                                 "gear.gear_body_fraction": 0.15, "gear.mesh_stiffness_n_m": 6.5e8})
+    f = natural_modes(build_system(recipe), 9).frequencies_hz
+    reference = (0.0, 95.5, 102.4, 159.7, 162.1, 212.6, 426.5, 444.7, 463.7)
+    assert f[0] == 0.0
+    for got, want in zip(f[1:], reference[1:]):
+        assert got == pytest.approx(want, rel=0.01)
+
+
+def test_mesh_energy_fraction_against_its_definition(paper):
+    """ρ_i = k̄ (Vᵀφ_i)² / (φ_iᵀ K̄0 φ_i), recomputed from the shapes and the stiffness matrix."""
     m = natural_modes(paper)
-    assert np.all((m.mesh_energy_fraction >= 0) & (m.mesh_energy_fraction <= 1 + 1e-9))
-    # the gear-mesh mode: the first mode storing more than 10 % of its energy in the mesh
-    assert (m.mesh_energy_fraction > 0.1).any()
+    k0 = paper.linearised_stiffness()
+    flexible = m.frequencies_hz > 0
+    phi = m.shapes[:, flexible]
+    rho = paper.mesh_stiffness_n_m * (paper.mesh_vector @ phi) ** 2 / np.einsum("ij,ik,kj->j", phi, k0, phi)
+    np.testing.assert_allclose(m.mesh_energy_fraction[flexible], rho, rtol=1e-6)
+    # the finding of the README: below 1200 Hz no mode stores even 1 % of its energy in the mesh
+    low = m.frequencies_hz[flexible] <= 1200.0
+    assert low.sum() == 16 and rho[low].max() < 0.01
+    assert rho.max() > 0.1  # but the gear-mesh modes higher up do
 
 
 def test_static_solve_without_preload_converges():
