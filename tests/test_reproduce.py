@@ -59,14 +59,33 @@ def test_report_and_figures_exist(report):
     assert result["report"].startswith("wrote ")
 
 
+#: statements the reproduction does not confirm, each explained in faultgen/reproduce/sections.py:
+#: the paper's data cannot place Table 2's modes 6-9 nor its mode count; its cage labels are
+#: swapped and ideal bearings make no isolated cage lines (Fig. 5b), no Feng ± fc (Fig. 6),
+#: no fc line from inner waviness (Fig. 10); its l = 11 formula is a typo; waviness on B1
+#: barely reaches the B4 orbit on the other shaft (Fig. 12).
+DISAGREE = {
+    "table2.mode6", "table2.mode7", "table2.mode8", "table2.mode9", "table2.count",
+    "fig5.fc_labels", "fig5.2fc_out", "fig5.fc_in", "fig5.2fc_in",
+    "fig6.hertz.fengmfc", "fig6.hertz.fengpfc",
+    "fig10.l10.fc", "fig10.l11.paper", "fig10.l11.fc",
+    "fig12.b4_from_b1",
+}
+#: in the quick report only: its 8-speed sweep is too coarse for Fig. 8's resonance peaks and
+#: its 2 s records too short to separate Feng ± 4 fb from neighbouring lines (the full report,
+#: 10-20 s records and 250 speeds, confirms all three)
+QUICK_ONLY = {"fig8.resonances", "fig11.l4.fengmfd", "fig11.l4.fengpfd"}
+
+
 def test_every_statement_agrees_or_is_explained(report):
     _, _, by_id, doc = report
     assert len(by_id) == len(doc["statements"]) >= 50  # unique ids
     for s in doc["statements"]:
         assert set(s) >= {"statement", "predicted_hz", "measured_hz", "agrees", "note"}
         assert isinstance(s["agrees"], bool)
-        if not s["agrees"]:
-            assert len(s["note"]) > 60, s  # a measurement and an explanation
+    disagree = {s["id"] for s in doc["statements"] if not s["agrees"]}
+    assert disagree - QUICK_ONLY <= DISAGREE, disagree - QUICK_ONLY - DISAGREE  # nothing unexplained
+    assert DISAGREE <= disagree  # and the known ones stay known
     # the paper's errors are recorded as disagreements, with the reason
     assert not by_id["fig5.fc_labels"]["agrees"] and "swapped" in by_id["fig5.fc_labels"]["note"]
     assert "typo" in by_id["fig10.l11.paper"]["note"]
