@@ -54,7 +54,9 @@ def test_dataset_input(trained, ml_dataset, table):
     assert [r["scenario_id"] for r in res["predictions"]] == table["scenario_id"].tolist()
     assert [r["true"] for r in res["predictions"]] == table["fault_type"].tolist()
     assert any("in-sample" in w for w in res["warnings"])
-    assert 0.0 <= res["accuracy"] <= 1.0
+    right = sum(r["true"] == r["predicted"] for r in res["predictions"])
+    assert res["accuracy"] == pytest.approx(right / len(res["predictions"]))
+    assert res["accuracy"] >= 0.95  # in-sample: the refit model has seen these rows
 
 
 def test_external_array_of_one_accelerometer(b1_model, run_files, tmp_path):

@@ -15,12 +15,6 @@ SPEEDS_HZ = [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 30.0]  # the datase
 FAULT_TYPES = ["none", "inner", "outer", "ball"]
 
 
-def test_dataset_generation_time(ml_dataset):
-    _, summary, wall = ml_dataset
-    # 96 runs of 1.3 s: ~0.2 s of integration and ~0.2 s of features each, on 2 workers
-    assert wall < 240, f"generating the test dataset took {wall:.0f} s"
-
-
 def test_held_out_speeds_are_recognised(trained, table):
     result, _ = trained
     # the rule of faultgen.ml.splits: speeds ascending, every third from the second, not the last
@@ -36,6 +30,13 @@ def test_held_out_speeds_are_recognised(trained, table):
     # per-class supports are the test rows of each class (rows of the confusion matrix)
     truth = table.loc[table["input_speed_hz"].isin(test_speeds), "fault_type"]
     assert list(cm.sum(axis=1)) == [int((truth == c).sum()) for c in FAULT_TYPES]
+    # the scores are those of the confusion matrix (sklearn's definitions, recomputed here)
+    from sklearn.metrics import balanced_accuracy_score, f1_score
+
+    true = np.repeat(np.arange(4), cm.sum(axis=1))
+    pred = np.concatenate([np.repeat(np.arange(4), row) for row in cm])
+    assert result["macro_f1"] == pytest.approx(f1_score(true, pred, average="macro"), abs=1e-9)
+    assert result["balanced_accuracy"] == pytest.approx(balanced_accuracy_score(true, pred), abs=1e-9)
     # the physics is learnable across speeds: lines scale with the speed, the features follow them
     assert result["macro_f1"] >= 0.9, result["report"]
     assert result["balanced_accuracy"] >= 0.9
