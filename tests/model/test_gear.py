@@ -339,6 +339,12 @@ def test_gear_pushed_along_line_of_action_on_isotropic_supports(pair):
     np.testing.assert_allclose(q[[9, 10]], -fn * v[[9, 10]] / kr, rtol=1e-9, atol=1e-18)
 
 
+# ---------------------------------------------------------------- ISO 6336 stiffness
+
+@pytest.mark.parametrize("teeth,k_ref,k_normal_ref,c_ga_ref", [
+    ((26, 157), 6.49e8, 8.65e8, 16.21),
+    ((18, 18), 5.05e8, 6.73e8, 12.63),
+])
 def test_iso6336_stiffness(teeth, k_ref, k_normal_ref, c_ga_ref):
     p = paper_pair(teeth)
     k = gear.iso6336_mesh_stiffness(p)
