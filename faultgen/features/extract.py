@@ -50,7 +50,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import single_threaded_blas
 from ..errors import InputError
 from ..signals import BEARINGS, CHANNEL_QUANTITIES
 from .envelope import _envelope, _spectra, choose_band
@@ -404,8 +403,7 @@ def extract_features(signals, config: FeatureConfig | None = None) -> dict:
         if not np.all(np.isfinite(x)):
             raise InputError(f"channel {plan.channel!r} holds non-finite values")
         names = _channel_names_of(plan, cfg)
-        with single_threaded_blas():  # np.dot of long signals: the same bits in every process
-            values = _channel_features(x, fs, plan, cfg, shaft_hz)
+        values = _channel_features(x, fs, plan, cfg, shaft_hz)
         if len(names) != len(values):   # guards the one-to-one naming
             raise AssertionError(f"{plan.channel}: {len(names)} names for {len(values)} values")
         out.update(zip(names, (float(v) for v in values)))

@@ -95,5 +95,5 @@ def sideband_indicators(spectrum: AmplitudeSpectrum, carrier_hz: float, hypothes
         kept = keep[owner == i]
         if kept.any():  # all excluded (outer race: fd = Z fc): the indicator is the ball-pass one
             a = a[kept]
-        out[name] = float(10.0 * np.log10((np.dot(a, a) + tiny) / (carrier_power + tiny)))
+        out[name] = float(10.0 * np.log10(((a * a).sum() + tiny) / (carrier_power + tiny)))
     return out

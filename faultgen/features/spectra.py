@@ -121,7 +121,7 @@ def amplitude_spectrum(x, fs_hz: float) -> AmplitudeSpectrum:
         raise ValueError(f"need at least 8 samples for a spectrum, got {n}")
     w = _hann(n)
     s1 = float(w.sum())
-    s2 = float(np.dot(w, w))
+    s2 = float((w * w).sum())
     spec = scipy.fft.rfft((x - x.mean()) * w)
     power = (spec.real ** 2 + spec.imag ** 2) * (2.0 / (s1 * s1))
     power[0] *= 0.5

@@ -61,8 +61,9 @@ def time_statistics(x) -> dict:
     d = x - mean
     d2 = d * d
     m2 = float(d2.sum()) / n
-    m3 = float(np.dot(d2, d)) / n
-    m4 = float(np.dot(d2, d2)) / n
+    # numpy sums, not np.dot: BLAS would sum in a thread-count dependent order
+    m3 = float((d2 * d).sum()) / n
+    m4 = float((d2 * d2).sum()) / n
     peak = float(np.abs(d).max())
     rms = math.sqrt(m2)
     if m2 > 0.0:
