@@ -64,9 +64,12 @@ def test_simulate_then_features(tmp_path):
     out = tmp_path / "r.parquet"
     code, stdout, stderr = cli("simulate", "recipes/unity.toml", "--set", "simulation.duration_s=0.3",
                                "--set", "simulation.settle_s=0.05", "--set", "fault.type=inner",
-                               "--set", "fault.order=9", "--out", str(out), "--quiet")
+                               "--set", "fault.order=9", "--out", str(out), "--quiet",
+                               "--plot", str(tmp_path / "figs"))
     assert code == 0, stderr
     assert out.exists() and "wrote" in stdout
+    figures = sorted(p.name for p in (tmp_path / "figs").iterdir())
+    assert figures == ["orbits_b1_b4.png", "spectrum_b1_x.png", "spectrum_b1_x_0-35hz.png", "time_b1_x.png"]
     code, stdout, _ = cli("features", str(out), "--json")
     assert code == 0
     feats = json.loads(stdout)
