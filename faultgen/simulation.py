@@ -47,7 +47,7 @@ def band_limit_hz(recipe: Recipe) -> float:
     ``min(0.4 fs, 0.1 fs_internal)`` with ``fs_internal = fs · steps_per_sample``:
     the anti-alias filter is flat to 0.4 fs, and below a tenth of the internal
     rate halving the time step changes the amplitude spectrum by less than 2 %
-    (measured in tests/solver/test_accuracy.py). 2 kHz at the defaults
+    (measured in tests/test_simulation.py). 2 kHz at the defaults
     (fs = 10 kHz, 2 steps per sample); 4 kHz with 4 steps per sample.
     """
     fs = recipe["simulation.fs_hz"]
@@ -220,7 +220,7 @@ def prepare(system: sysmod.System, recipe: Recipe, rng: np.random.Generator | No
         dt=dt, damping=damping, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T), p=p, ua=ua,
         pm=np.ascontiguousarray(pm), y_scale=np.concatenate([np.tile([1.0, 1.0, 1.0, ri, ri], 4), [1.0]]),
         hertz=sim["bearing_model"] == "hertz", qs_b=qs_b,
-        qs_xyz=np.ascontiguousarray(qs_b[:, :3]), fb0=np.ascontiguousarray(static.bearing_force),
+        fb0=np.ascontiguousarray(static.bearing_force),
         kb0=np.ascontiguousarray(static.bearing_stiffness), cage_rate=cage_rate,
         cos_base=np.cos(base), sin_base=np.sin(base), wav_offsets=offsets,
         wav_channel=np.ascontiguousarray(allt.channel), wav_rate=np.ascontiguousarray(allt.rate_rad_s),
@@ -258,7 +258,7 @@ def _kernel_call(args: dict, state: _State, n_steps: int, step0: int, out: np.nd
     a = args
     return newmark.integrate(
         n_steps, step0, a["dt"], a["damping"], a["d_inv"], a["u"], a["ut"], a["p"], a["ua"],
-        a["pm"], a["y_scale"], a["hertz"], a["qs_b"], a["qs_xyz"], a["fb0"], a["kb0"], a["cage_rate"], a["cos_base"],
+        a["pm"], a["y_scale"], a["hertz"], a["qs_b"], a["fb0"], a["kb0"], a["cage_rate"], a["cos_base"],
         a["sin_base"], a["wav_offsets"], a["wav_channel"], a["wav_rate"], a["wav_amp"], a["wav_phase"],
         a["geom"], a["hand"], a["preload"], a["kp"], a["mesh_hz"], a["mesh_shape"], a["k_mean"],
         a["static_mesh"], a["tol"], a["max_iter"], reuse_tangent, refresh_ratio, state.eta, state.deta,
@@ -336,7 +336,7 @@ _ACC_COLUMNS = np.array([newmark.N_OUT * b + 3 + c for b in range(4) for c in ra
 def _initial_record(args: dict) -> np.ndarray:
     """The recorded channels at t = 0 (static equilibrium): the filter's initial history."""
     rec = np.zeros((4, newmark.N_OUT))
-    rec[:, :3] = args["qs_xyz"]
+    rec[:, :3] = args["qs_b"][:, :3]
     rec[:, 6] = np.hypot(args["fb0"][:, 0], args["fb0"][:, 1])
     rec[:, 7] = args["fb0"][:, 2]
     return np.concatenate([rec.ravel(), np.zeros(12)])

@@ -383,7 +383,6 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
         angle = pitch * k / _CAGE_AVERAGE_POSITIONS
         stiff += bearing_forces(system, q, (angle,) * 4)[1]
     stiff /= _CAGE_AVERAGE_POSITIONS
-    stiff = 0.5 * (stiff + np.transpose(stiff, (0, 2, 1)))
     return StaticState(displacement_m=q, bearing_force=forces, bearing_stiffness=stiff,
                        mesh_deflection_m=float(system.mesh_vector @ q), iterations=total)
 

@@ -177,7 +177,7 @@ def nonlinear_terms_at(t, y, hertz, qs_b, fb0, kb0, cage_rate, cos_base, sin_bas
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def integrate(n_steps, step0, dt, damping, d_inv, u, ut, p, ua, pm, y_scale, hertz, qs_b, qs_xyz, fb0, kb0,
+def integrate(n_steps, step0, dt, damping, d_inv, u, ut, p, ua, pm, y_scale, hertz, qs_b, fb0, kb0,
               cage_rate, cos_base, sin_base, wav_offsets, wav_channel, wav_rate, wav_amp, wav_phase,
               geom, hand, preload, kp, mesh_hz, mesh_shape, k_mean, static_mesh, tol, max_iter,
               reuse_tangent, refresh_ratio, eta, deta, ddeta, h_hist, jinv, factored,
@@ -361,7 +361,7 @@ def integrate(n_steps, step0, dt, damping, d_inv, u, ut, p, ua, pm, y_scale, her
         for b in range(nb):
             base = N_OUT * b
             for c in range(3):
-                rec[base + c] = qs_xyz[b, c] + y[5 * b + c]
+                rec[base + c] = qs_b[b, c] + y[5 * b + c]
                 s = 0.0
                 row = 3 * b + c
                 for i in range(m):

@@ -83,7 +83,7 @@ def compare_with_solve_ivp(recipe: Recipe, duration_s: float, band_hz: float = 2
                               first_out_step=1)
     wall_nm = time.perf_counter() - t0
     assert status[0] == newmark.OK, status
-    y_nm = out[:, 0] - warped["qs_xyz"][0, 0]
+    y_nm = out[:, 0] - warped["qs_b"][0, 0]
     sos = butter(6, band_hz, fs=1.0 / dt, output="sos")
     lp_ivp, lp_nm = sosfiltfilt(sos, y_ivp), sosfiltfilt(sos, y_nm)
     scale = np.abs(lp_ivp - lp_ivp.mean()).max()

@@ -39,9 +39,8 @@ def test_static_equilibrium_balances_the_applied_loads(paper):
     # per shaft: the bearings carry the mesh force Fn n (docs/model.md §6.2–6.3)
     pair = paper.gear_pair
     loads = gear.mesh_loads(pair, 300.0)
-    k_mesh = paper.mesh_stiffness_n_m * paper.static.mesh_deflection_m  # the mesh force, N
     v = gear.structure_vector(pair)
-    f_pinion = -k_mesh * v[:3]
+    f_pinion = -loads["normal_force_n"] * v[:3]  # Fn along the line of action, on the pinion
     assert np.allclose(fb[0, :3] + fb[1, :3], -f_pinion, rtol=1e-6, atol=1e-6)
     # axial: the input bearings take the mesh thrust Fa = Fn sin(beta_b)
     assert abs(fb[0, 2] + fb[1, 2]) == pytest.approx(loads["axial_force_n"], rel=2e-3)

@@ -39,7 +39,7 @@ def modal_args(omega, zeta, dt, force_amplitude=0.0, force_hz=1.0, record_gain=N
     return dict(
         dt=dt, damping=damping, d_inv=d_inv, u=u, ut=np.ascontiguousarray(u.T),
         p=np.ascontiguousarray(u.T @ (d_inv[:, None] * u)), ua=np.zeros((12, m)), pm=np.zeros((12, R)),
-        y_scale=np.ones(R), hertz=False, qs_b=np.zeros((4, 5)), qs_xyz=np.zeros((4, 3)),
+        y_scale=np.ones(R), hertz=False, qs_b=np.zeros((4, 5)),
         fb0=np.zeros((4, 5)), kb0=np.zeros((4, 5, 5)), cage_rate=np.zeros(4),
         cos_base=np.ones(10), sin_base=np.zeros(10), wav_offsets=np.zeros(5, np.int64),
         wav_channel=np.zeros(0, np.int64), wav_rate=np.zeros(0), wav_amp=np.zeros((0, 10)),
