@@ -620,6 +620,13 @@ def _check_relations(r: dict) -> None:
                 raise _err(f"{where}.shaft", "", "the name of a shaft (or give bearing)")
             _shaft_length(r, where, ld["shaft"])
             _check_position(r, f"{where}.position_m", ld["position_m"], ld["shaft"])
+        if ld["acts_on"] == "housing":
+            if ld["kind"] != "static" or not ld["bearing"]:
+                raise _err(f"{where}.acts_on", ld["acts_on"],
+                           "\"shaft\" unless kind = \"static\" and bearing is given (a force on a bearing's housing)")
+            if not r["bearings"][ld["bearing"]]["housing_mass_kg"] > 0:
+                raise _err(f"{where}.acts_on", ld["acts_on"],
+                           f"\"shaft\": bearings.{ld['bearing']} has no housing (housing_mass_kg = 0)")
         irrelevant = {"static": ("mass_eccentricity_kg_m", "amplitude_n"),
                       "unbalance": ("force_n", "amplitude_n"),
                       "rotating": ("force_n", "mass_eccentricity_kg_m")}[ld["kind"]]

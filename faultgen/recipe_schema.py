@@ -326,6 +326,10 @@ COMPONENTS: dict[str, dict[str, Key]] = {
         "shaft": Key("name", "", "the name of a shaft (or give bearing)"),
         "position_m": Key("float", 0.0, "a position in [0, length_m] of the shaft", _nonneg),
         "bearing": Key("name", "", "the name of a bearing (its station), or empty"),
+        "acts_on": Key("str", "shaft", choices=("shaft", "housing"),
+                       doc="static loads at a bearing: on the shaft at its station, or on its housing (outer ring), "
+                           "e.g. a wave-spring preload pushing a floating outer ring: the force then passes "
+                           "through the balls of both bearings of the pair"),
         "force_n": Key("float_triple", (0.0, 0.0, 0.0), "three numbers (x, y, z), N",
                        lambda v: all(math.isfinite(c) for c in v), doc="static force, N"),
         "mass_eccentricity_kg_m": Key("float", 0.0, "a number >= 0", _nonneg, doc="unbalance m e, kg m"),

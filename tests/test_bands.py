@@ -84,7 +84,10 @@ def test_the_sensor_noise_floor_does_not_depend_on_the_fault():
 @pytest.mark.parametrize("sets, message", [
     ({"sensors.DE.resonances_hz": [7000.0, 4500.0]}, "sensors.DE.resonances_hz = [7000.0, 4500.0]: allowed"),
     ({"sensors.DE.damping_ratios": [-0.01, 0.03]}, "sensors.DE.damping_ratios = [-0.01, 0.03]: allowed"),
-    ({"sensors.DE.bearing": "FE", "bearings.FE.housing_mass_kg": 0.0}, 'sensors.DE.bearing = "FE": allowed a bearing'),
+    ({"sensors.DE.bearing": "FE", "bearings.FE.housing_mass_kg": 0.0, "loads.wave_spring.acts_on": "shaft"},
+     'sensors.DE.bearing = "FE": allowed a bearing'),
+    ({"bearings.FE.housing_mass_kg": 0.0}, 'loads.wave_spring.acts_on = "housing": allowed "shaft": bearings.FE has no'),
+    ({"loads.unbalance.acts_on": "housing"}, 'loads.unbalance.acts_on = "housing": allowed "shaft" unless kind'),
     ({"sensors.DE.gains": [1.0]}, "sensors.DE.gains = [1.0]: allowed 2 values"),
 ])
 def test_bad_sensor_input_is_one_line(sets, message):

@@ -69,12 +69,26 @@ def test_envelope_line_of_each_fault_and_none_in_the_healthy_run(fault, line, si
             assert peak(f, a, f0 + sign * m[side], rel=0.01) >= 3.0
 
 
+#: the rotor located by a force on the shaft instead of the wave washer's preload through both bearings:
+#: the DE bearing is then loaded radially only (4 of its 9 balls, below the shaft)
+RADIAL_ONLY = {"loads.wave_spring.acts_on": "shaft", "loads.wave_spring.force_n": (0.0, 0.0, 30.0),
+               "bearings.FE.housing_stiffness_n_m": (3e8, 3e8, 1e9)}
+
+
 @pytest.mark.slow
 def test_outer_race_fault_is_stronger_in_the_load_zone():
-    f6 = envelope_spectrum(*run(**{"fault.type": "outer", "fault.position_deg": 0.0})[:2])
-    f12 = envelope_spectrum(*run(**{"fault.type": "outer", "fault.position_deg": 180.0})[:2])
-    bpfo = run(**{"fault.type": "outer"})[2]["ball_pass_outer_hz"]
-    assert peak(*f6, bpfo) > 2.0 * peak(*f12, bpfo)
+    """Harris & Kotzalas: under a radial load only the balls of the load zone carry load, so a defect
+    at 12 o'clock (180 deg from the load) is barely struck; an axial preload loads every ball, so the
+    same defect is struck on every pass and the load-zone contrast shrinks."""
+    def bpfo_line(position_deg, **sets):
+        x, fs, m = run(**{"fault.type": "outer", "fault.position_deg": position_deg, **sets})
+        return peak(*envelope_spectrum(x, fs), m["ball_pass_outer_hz"])
+
+    radial6, radial12 = bpfo_line(0.0, **RADIAL_ONLY), bpfo_line(180.0, **RADIAL_ONLY)
+    pre6, pre12 = bpfo_line(0.0), bpfo_line(180.0)
+    assert radial6 > 2.0 * radial12
+    assert pre12 >= 10.0                         # the preloaded ball at 12 o'clock strikes the defect
+    assert pre6 / pre12 < radial6 / radial12
 
 
 @pytest.mark.slow

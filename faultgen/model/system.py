@@ -503,7 +503,11 @@ def assemble(recipe: Recipe) -> System:
         else:
             node, ratio = node_of(ld["shaft"], ld["position_m"]), ratios[ld["shaft"]]
         if ld["kind"] == "static":
-            f0[6 * node:6 * node + 3] += ld["scale"] * np.asarray(ld["force_n"], float)
+            force = ld["scale"] * np.asarray(ld["force_n"], float)
+            if ld["acts_on"] == "housing":          # on the outer ring / housing of the bearing (validated)
+                f0[list(site.housing_dofs)] += force
+            else:
+                f0[6 * node:6 * node + 3] += force
         else:
             value = ld["scale"] * (ld["mass_eccentricity_kg_m"] if ld["kind"] == "unbalance" else ld["amplitude_n"])
             rotating.append(RotatingLoad(name=lname, dofs=(6 * node, 6 * node + 1), kind=ld["kind"],
