@@ -113,6 +113,13 @@ SECTIONS: dict[str, dict[str, Key]] = {
                                 "(0 = CWRU @6, 90 = @3, 180 = @12), deg"),
         "ball_index": Key("int", 0, "an integer >= 0 (below the ball count)", _nonneg,
                           doc="ball spall: which ball carries it"),
+        "shape": Key("str", "trench", choices=("trench", "round"),
+                     doc="spall: trench = across the whole contact track (a grown spall); round = a round pit of "
+                         "diameter size_m (EDM pits), partly spanned by a wider contact ellipse (docs/model.md §14)"),
+        "ball_hit_probability": Key("float", 1.0, "a probability in (0, 1]", lambda x: 0 < x <= 1,
+                                    doc="ball spall: probability that the defect lies on the ball's rolling "
+                                        "track during one spin (the spin axis wanders, so a real ball defect "
+                                        "misses races on some turns; docs/model.md §14, L.3); 1: every turn"),
     },
     "simulation": {
         "fs_hz": Key("float", 10000.0, "a number in [1000, 200000]", lambda x: 1000 <= x <= 2e5,
@@ -374,7 +381,8 @@ COMPONENTS["sensors"] = {
 #: the waviness keys of [fault] (must keep their defaults for a spall) and the spall keys
 #: (must keep theirs for a waviness)
 WAVINESS_KEYS = ("order", "amplitude_m", "axial_amplitude_m", "phase_rad", "axial_phase_rad", "ball_phases")
-SPALL_KEYS = ("size_m", "depth_m", "edge_profile", "edge_fraction", "position_deg", "ball_index")
+SPALL_KEYS = ("size_m", "depth_m", "edge_profile", "edge_fraction", "position_deg", "ball_index",
+              "ball_hit_probability", "shape")
 
 #: the flat form of the first version (paper's machine only), converted on load
 LEGACY: dict[str, dict[str, Key]] = {

@@ -46,6 +46,7 @@ __all__ = [
     "bearing_frequencies",
     "ball_positions_rad",
     "HertzPointContact",
+    "hertz_contact_ellipse",
     "hertz_point_contact",
     "hertz_point_contact_constant",
     "hertz_constant",
@@ -306,6 +307,30 @@ def hertz_point_contact(geometry: BearingGeometry, race: str,
     coeff = dstar * (1.5 / rho_sum * compliance) ** (2.0 / 3.0) * rho_sum / 2.0  # delta = coeff Q^(2/3)
     return HertzPointContact(float(rho_sum), float(f_rho), float(kappa), k_ell, e_ell,
                              float(dstar), float(coeff ** -1.5))
+
+
+def hertz_contact_ellipse(geometry: BearingGeometry, race: str, load_n: float,
+                          young_modulus_pa: float = 2.075e11, poisson_ratio: float = 0.3) -> tuple:
+    """Semi-axes of the Hertz contact ellipse and the contact's own approach under a ball load.
+
+    ``a = a* [3 Q / (2 Sigma rho) * 2 (1 - nu^2) / E]^(1/3)``, ``a* = (2 kappa^2 E(m) / pi)^(1/3)``,
+    ``b = a / kappa``, ``delta = (Q / K)^(2/3)`` (Harris & Kotzalas, Hertz contact chapter; the
+    quantities of :func:`hertz_point_contact`). For a ball on a groove ``a`` lies across the
+    rolling direction (along the groove's cross-section) and ``b`` along it. Typical: SKF 6205,
+    50 N: a = 0.49 / 0.40 mm, b = 0.05 / 0.07 mm (inner / outer).
+
+    Returns
+    -------
+    (a_m, b_m, approach_m) : tuple of float
+    """
+    h = hertz_point_contact(geometry, race, young_modulus_pa, poisson_ratio)
+    q = float(load_n)
+    if not (np.isfinite(q) and q > 0):
+        raise ValueError(f"load_n must be > 0, got {load_n!r}")
+    compliance = 2.0 * (1.0 - poisson_ratio**2) / young_modulus_pa
+    c = (1.5 * q / h.curvature_sum_per_m * compliance) ** (1.0 / 3.0)
+    a = (2.0 * h.ellipticity**2 * h.elliptic_e / np.pi) ** (1.0 / 3.0) * c
+    return float(a), float(a / h.ellipticity), float((q / h.constant_n_m1p5) ** (2.0 / 3.0))
 
 
 def hertz_point_contact_constant(geometry: BearingGeometry, race: str,

@@ -21,6 +21,7 @@ from typing import NamedTuple
 from ..recipe import Recipe
 from . import spall as spall_mod
 from .bearing import ball_pass_outer_hz, ball_spin_frequency_hz, cage_frequency_hz
+from .system import static_ball_loads_n
 from .waviness import WavinessTerms, combine_terms, empty_terms, waviness_terms
 
 __all__ = ["fault_terms", "FaultInputs", "fault_inputs"]
@@ -82,6 +83,15 @@ def _load_angle_rad(force_n: np.ndarray) -> float:
     return math.atan2(-fy, -fx)
 
 
+def _hit_seed(recipe: Recipe, seed_jitter: np.random.SeedSequence) -> int:
+    """Seed of a ball spall's missed turns: a further child of the jitter seed (drawn only when turns
+    can be missed, so that every other run keeps its streams), below 2**52."""
+    if recipe["fault.type"] != "ball" or recipe["fault.ball_hit_probability"] >= 1.0:
+        return 0
+    child = np.random.SeedSequence(seed_jitter.entropy, spawn_key=(*seed_jitter.spawn_key, 1 << 30))
+    return int(child.generate_state(1, np.uint64)[0] % np.uint64(spall_mod._HIT_SEED_MODULUS))
+
+
 def fault_inputs(system, recipe: Recipe, rng_faults: np.random.Generator,
                  seed_jitter: np.random.SeedSequence, settle_s: float) -> FaultInputs:
     """The fault (waviness or spall) and the cage irregularity of every bearing of ``system``.
@@ -111,9 +121,15 @@ def fault_inputs(system, recipe: Recipe, rng_faults: np.random.Generator,
         defect = spall_mod.Spall(location=recipe["fault.type"], size_m=recipe["fault.size_m"],
                                  depth_m=recipe["fault.depth_m"], profile=recipe["fault.edge_profile"],
                                  edge_fraction=recipe["fault.edge_fraction"],
-                                 position_deg=recipe["fault.position_deg"], ball_index=recipe["fault.ball_index"])
+                                 position_deg=recipe["fault.position_deg"], ball_index=recipe["fault.ball_index"],
+                                 hit_probability=recipe["fault.ball_hit_probability"],
+                                 hit_seed=_hit_seed(recipe, seed_jitter), shape=recipe["fault.shape"])
+        brg_r = bearings[site.name]
+        q_ref = float(static_ball_loads_n(system, index).max()) if defect.shape == "round" else None
         params[index] = spall_mod.spall_parameters(
-            defect, site.geometry, _load_angle_rad(system.static.bearing_force_n[index]))
+            defect, site.geometry, _load_angle_rad(system.static.bearing_force_n[index]),
+            reference_ball_load_n=q_ref, young_modulus_pa=brg_r["young_modulus_pa"],
+            poisson_ratio=brg_r["poisson_ratio"])
     slip = np.array([bearings[s.name]["cage_slip_fraction"] for s in system.bearings])
     seeds = seed_jitter.spawn(nb)
     duration = recipe["simulation.duration_s"] + float(settle_s) + 0.1

@@ -77,6 +77,7 @@ import numpy as np
 from .._numba import FASTMATH, njit
 from ..recipe import _err
 from .bearing import BearingGeometry
+from .bearing import hertz_contact_ellipse as bearing_hertz_ellipse
 
 __all__ = [
     "LOCATIONS",
@@ -90,6 +91,9 @@ __all__ = [
     "effective_drop_m",
     "angular_half_width_rad",
     "spall_parameters",
+    "support_loss_fraction",
+    "round_pit_drop_m",
+    "ball_turns_hit",
     "no_spall_parameters",
     "add_spall_loss",
     "spall_loss_history",
@@ -101,13 +105,16 @@ __all__ = [
 
 LOCATIONS = ("inner", "outer", "ball")
 PROFILES = ("sharp", "smoothed")
+SHAPES = ("trench", "round")
 _KIND = {"inner": 1, "outer": 2, "ball": 3}
 
 #: Length of the parameter vector of :func:`add_spall_loss`.
-N_PARAMS = 14
+N_PARAMS = 15
 # layout of the parameter vector (float64)
 _P_KIND, _P_PROFILE, _P_FRACTION, _P_ANGLE, _P_COS_HW, _P_HALF_WIDTH, _P_ARC_RADIUS, \
-    _P_HALF_LENGTH, _P_REFF_A, _P_HEFF_A, _P_REFF_B, _P_HEFF_B, _P_BALL, _P_SPARE = range(N_PARAMS)
+    _P_HALF_LENGTH, _P_REFF_A, _P_HEFF_A, _P_REFF_B, _P_HEFF_B, _P_BALL, _P_HIT, _P_HIT_SEED = range(N_PARAMS)
+#: Hit seeds are stored exactly in a float64 slot: below 2**52.
+_HIT_SEED_MODULUS = 2 ** 52
 
 #: Bound of the ball jitter, as a fraction of the ball pitch angle 2 pi / Z (< 1/2).
 JITTER_BOUND_FRACTION = 0.45
@@ -174,6 +181,41 @@ def effective_drop_m(size_m: float, depth_m: float, radius_m: float) -> float:
     return float(min(float(depth_m), edge_pivot_drop_m(0.5 * float(size_m), radius_m)))
 
 
+def support_loss_fraction(half_width_m: float, contact_half_width_m: float) -> float:
+    """Share of a ball's Hertz load that the contact ellipse carries over a strip ``|y| < c``.
+
+    Integrating the Hertz pressure ``p0 sqrt(1 - x^2/b^2 - y^2/a^2)`` along the rolling
+    direction ``x`` leaves a line load ``~ (1 - y^2/a^2)`` across it, so a defect of half-width
+    ``c`` across the track, centred on it, takes ``f = (3u - u^3)/2`` of the load, ``u =
+    min(c/a, 1)`` (``a``: the semi-axis across the track, :func:`faultgen.model.bearing.hertz_contact_ellipse`).
+    The pit is taken as at least as long as the ellipse along the rolling direction (``b`` =
+    0.05-0.07 mm for the 6205 against CWRU's 0.18-0.71 mm pits).
+    """
+    u = min(float(half_width_m) / float(contact_half_width_m), 1.0)
+    return 0.5 * (3.0 * u - u ** 3)
+
+
+def round_pit_drop_m(h_eff_m: float, half_width_m: float, contact_half_width_m: float,
+                     contact_approach_m: float) -> float:
+    """Equivalent drop of a round pit narrower than the contact ellipse, m.
+
+    Over the pit a share ``f`` (:func:`support_loss_fraction`) of the contact is unsupported:
+    the contact's stiffness falls to ``(1 - f) K``, and at the reference load ``Q`` the ball
+    sinks by ``delta_c [(1 - f)^(-2/3) - 1]`` further (``delta_c = (Q/K)^(2/3)``, the contact's
+    own approach) to carry it — the drop entered into the contact law, at most the pit's
+    geometric ``h_eff`` (:func:`effective_drop_m`); ``h_eff`` when the pit is as wide as the
+    contact (``f = 1``, a trench). A quasi-static, first-order estimate in place of the 2-D
+    height map integrated over the ellipse; deviation from that exact treatment: the sinking
+    is taken at the reference load, not at each ball's instantaneous load. Typical: SKF 6205
+    at 50 N, a 0.18 mm pit on the inner race: f = 0.27, drop 0.36 um against h_eff = 1.25
+    um; 0.53 mm: f = 0.74, 2.3 um against 11.2 um.
+    """
+    f = support_loss_fraction(half_width_m, contact_half_width_m)
+    if f >= 1.0:
+        return float(h_eff_m)
+    return float(min(h_eff_m, contact_approach_m * ((1.0 - f) ** (-2.0 / 3.0) - 1.0)))
+
+
 def angular_half_width_rad(geometry: BearingGeometry, location: str, size_m: float) -> float:
     """Angular half-width of a defect of length L, rad.
 
@@ -210,6 +252,22 @@ class Spall:
         angle 0). Ignored for a ball.
     ball_index : int
         Ball defect: the ball carrying it, ``0 <= ball_index < Z``.
+    hit_probability : float
+        Ball defect: probability, in (0, 1], that the defect lies on the ball's rolling
+        track during one spin. A ball's spin axis is not fixed (it wanders with the
+        load, the cage pocket clearance and skidding), so a defect on a ball meets the
+        races on some turns and misses them on others (Randall & Antoni 2011, section
+        2.1: ball faults give a less regular, weaker signature; the turns it misses are
+        drawn here, not the axis motion). 1: every turn (a defect on the rolling track of
+        a fixed axis). Each spin's draw is a hash of the turn count and ``hit_seed``:
+        reproducible, independent of the step and of the signal.
+    hit_seed : int
+        Seed of those draws, ``0 <= hit_seed < 2**52``.
+    shape : {'trench', 'round'}
+        ``trench``: the defect spans the whole contact track (a spall grown across the
+        raceway; the ball drops by the full ``h_eff``). ``round``: a round pit of diameter
+        ``size_m`` (CWRU's EDM pits), which a contact ellipse wider than the pit spans, so
+        the ball stays partly supported beside it (:func:`round_pit_drop_m`).
     """
 
     location: str
@@ -219,6 +277,9 @@ class Spall:
     edge_fraction: float = 0.5
     position_deg: float = 0.0
     ball_index: int = 0
+    hit_probability: float = 1.0
+    hit_seed: int = 0
+    shape: str = "trench"
 
     def __post_init__(self) -> None:
         if self.location not in LOCATIONS:
@@ -236,6 +297,12 @@ class Spall:
         if isinstance(self.ball_index, bool) or not isinstance(self.ball_index, (int, np.integer)) \
                 or self.ball_index < 0:
             raise _err("fault.ball_index", self.ball_index, "an integer >= 0")
+        if self.shape not in SHAPES:
+            raise _err("fault.shape", self.shape, "one of " + ", ".join(SHAPES))
+        if not (_finite(self.hit_probability) and 0.0 < self.hit_probability <= 1.0):
+            raise _err("fault.ball_hit_probability", self.hit_probability, "a probability in (0, 1]")
+        if not (isinstance(self.hit_seed, (int, np.integer)) and 0 <= self.hit_seed < _HIT_SEED_MODULUS):
+            raise _err("fault.hit_seed", self.hit_seed, f"an integer in [0, 2**52)")
 
 
 def no_spall_parameters() -> np.ndarray:
@@ -244,7 +311,8 @@ def no_spall_parameters() -> np.ndarray:
 
 
 def spall_parameters(spall: Spall, geometry: BearingGeometry,
-                     load_angle_rad: float = -0.5 * math.pi) -> np.ndarray:
+                     load_angle_rad: float = -0.5 * math.pi, reference_ball_load_n: float | None = None,
+                     young_modulus_pa: float = 2.075e11, poisson_ratio: float = 0.3) -> np.ndarray:
     """Parameter vector (float64, :data:`N_PARAMS`) of :func:`add_spall_loss`.
 
     Checks the spall against the bearing (``InputError``, one line): a race defect no
@@ -258,6 +326,12 @@ def spall_parameters(spall: Spall, geometry: BearingGeometry,
     load_angle_rad : float
         Direction of the static radial load on the shaft (inner ring) in the psi frame,
         rad: the centre of the load zone. Default -pi/2 (gravity along -y).
+    reference_ball_load_n : float, optional
+        A round pit (``shape = 'round'``): the ball load at which its contact ellipse and
+        drop are evaluated (:func:`round_pit_drop_m`), N — the largest static ball load of
+        the bearing (:func:`faultgen.model.system.static_ball_loads_n`). Required then.
+    young_modulus_pa, poisson_ratio : float
+        Material of balls and rings, for that contact ellipse.
 
     Returns
     -------
@@ -266,9 +340,23 @@ def spall_parameters(spall: Spall, geometry: BearingGeometry,
         edge_fraction, defect angle phi_d (rad; inner: at shaft angle 0), cos(half-width),
         half-width (rad), arc radius (R_i, R_o or Db/2, m), L/2 (m), R_eff and h_eff of
         contact A (the race; for a ball the outer race), R_eff and h_eff of contact B
-        (ball on the inner race; 0 for races), ball_index, unused], m where lengths.
+        (ball on the inner race; 0 for races), ball_index, hit probability (1 for races),
+        hit seed], m where lengths.
     """
     p = np.zeros(N_PARAMS)
+    p[_P_HIT] = 1.0
+    if spall.shape == "round":
+        if reference_ball_load_n is None or not reference_ball_load_n > 0:
+            raise _err("fault.shape", spall.shape, "\"trench\" for a bearing whose balls carry no static load "
+                                                   "(a round pit's support needs the contact ellipse of a loaded ball)")
+
+    def drop(race, r_eff):
+        h = effective_drop_m(spall.size_m, spall.depth_m, r_eff)
+        if spall.shape == "trench":
+            return h
+        a, _, approach = bearing_hertz_ellipse(geometry, race, reference_ball_load_n, young_modulus_pa, poisson_ratio)
+        return round_pit_drop_m(h, 0.5 * spall.size_m, a, approach)
+
     p[_P_KIND] = _KIND[spall.location]
     p[_P_PROFILE] = PROFILES.index(spall.profile)
     p[_P_FRACTION] = spall.edge_fraction
@@ -284,11 +372,13 @@ def spall_parameters(spall: Spall, geometry: BearingGeometry,
                        f"an integer in [0, {geometry.ball_count - 1}] (Z = {geometry.ball_count})")
         p[_P_ARC_RADIUS] = r
         p[_P_BALL] = spall.ball_index
+        p[_P_HIT] = spall.hit_probability
+        p[_P_HIT_SEED] = spall.hit_seed
         # contact A = outer race (spin angle 0), contact B = inner race (spin angle pi)
         for ir, race in ((_P_REFF_A, "outer"), (_P_REFF_B, "inner")):
             r_eff = effective_radius_m(geometry, race)
             p[ir] = r_eff
-            p[ir + 1] = effective_drop_m(spall.size_m, spall.depth_m, r_eff)
+            p[ir + 1] = drop(race, r_eff)
     else:
         big = race_contact_radius_m(geometry, spall.location)
         if not spall.size_m < 2.0 * math.pi * big:
@@ -298,7 +388,7 @@ def spall_parameters(spall: Spall, geometry: BearingGeometry,
         p[_P_ARC_RADIUS] = big
         r_eff = effective_radius_m(geometry, spall.location)
         p[_P_REFF_A] = r_eff
-        p[_P_HEFF_A] = effective_drop_m(spall.size_m, spall.depth_m, r_eff)
+        p[_P_HEFF_A] = drop(spall.location, r_eff)
         p[_P_ANGLE] = float(load_angle_rad) + math.radians(spall.position_deg)
     half_width = angular_half_width_rad(geometry, spall.location, spall.size_m)
     p[_P_HALF_WIDTH] = half_width
@@ -322,6 +412,30 @@ def _profile(u, half_length, r_eff, h_eff, smoothed, fraction):
         return h_eff
     drop = e * e / (r_eff + math.sqrt(r_eff * r_eff - e * e))
     return min(drop, h_eff)
+
+
+@njit(cache=True, inline="always")
+def _unit_hash(count, seed):
+    """A uniform number in [0, 1) from two non-negative integers: SplitMix64's finaliser
+    (Steele, Lea & Flood 2014, "Fast splittable pseudorandom number generators", OOPSLA)
+    applied to ``count * golden + seed``; 53 bits."""
+    z = np.uint64(count) * np.uint64(0x9E3779B97F4A7C15) + np.uint64(seed)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+def ball_turns_hit(hit_probability: float, hit_seed: int, turns) -> np.ndarray:
+    """Which spins of a ball defect meet the races (bool per turn count ``turns``), as the kernel draws them."""
+    turns = np.asarray(turns, dtype=np.int64)
+    return np.array([float(hit_probability) >= 1.0 or _unit_hash(int(k), int(hit_seed)) < hit_probability
+                     for k in turns.ravel()], dtype=bool).reshape(turns.shape)
+
+
+#: Spin turns are counted from this offset, so that a (settling) spin angle slightly below 0 keeps a
+#: non-negative count.
+_TURN_OFFSET = 1 << 20
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -359,6 +473,12 @@ def add_spall_loss(params, cos_psi, sin_psi, shaft_angle_rad, spin_angle_rad, w)
     half_length = params[_P_HALF_LENGTH]
     if kind == 3:
         j = int(params[_P_BALL])
+        p_hit = params[_P_HIT]
+        if p_hit < 1.0:
+            # one draw per spin turn (the turn holds the outer contact at 0 and the inner at pi)
+            turn = int(math.floor((spin_angle_rad + 0.5 * math.pi) / (2.0 * math.pi))) + _TURN_OFFSET
+            if _unit_hash(turn, int(params[_P_HIT_SEED])) >= p_hit:
+                return
         c = math.cos(spin_angle_rad)
         if c > cos_hw:            # defect facing the outer race (spin angle ~ 0)
             rel = math.atan2(math.sin(spin_angle_rad), c)

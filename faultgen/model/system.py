@@ -39,7 +39,7 @@ from .kinematics import bearing_geometry
 
 __all__ = [
     "BearingSite", "MeshSite", "RotatingLoad", "Modes", "StaticState", "System", "build_system",
-    "static_equilibrium", "natural_modes", "simulation_basis", "modal_damping_ratios",
+    "static_equilibrium", "natural_modes", "simulation_basis", "modal_damping_ratios", "static_ball_loads_n",
 ]
 
 BEARING_DOF_OFFSETS = np.array([0, 1, 2, 3, 4])  # (u, v, w, φ, ψ) of a node = (x, y, z, θx, θy)
@@ -572,6 +572,31 @@ def bearing_forces(system: System, q: np.ndarray, cage_angles_rad=None, with_sti
                                 float(site.hand), site.preload_m, site.radial_clearance_m,
                                 site.hertz_constant_n_m1p5, forces[i], stiff[i], with_stiffness)
     return forces, stiff
+
+
+def static_ball_loads_n(system: System, index: int) -> np.ndarray:
+    """Normal load of every ball of bearing ``index`` at the static equilibrium (cage angle 0), N.
+
+    Each ball's contact force evaluated alone (:func:`bearing.ball_contact_forces` with one
+    ball at its angle), its magnitude.
+    """
+    site = system.bearings[index]
+    q = system.static.displacement_m
+    y = q[list(site.dofs)].copy()
+    for k, d in enumerate(site.housing_dofs):
+        y[k] -= q[d]
+    y = np.ascontiguousarray(y)
+    d0, a0, ri, ai = bearing_kernel_args(site)
+    c, s = ball_angles(site)
+    out = np.empty(c.size)
+    f, k = np.zeros(5), np.zeros((5, 5))
+    for j in range(c.size):
+        f[:] = 0.0
+        brg.ball_contact_forces(y, c[j:j + 1].copy(), s[j:j + 1].copy(), np.zeros((5, 1)), d0, a0, ri, ai,
+                                float(site.hand), site.preload_m, site.radial_clearance_m,
+                                site.hertz_constant_n_m1p5, f, k, False)
+        out[j] = float(np.linalg.norm(f[:3]))
+    return out
 
 
 def _scatter(system: System, forces, stiff):

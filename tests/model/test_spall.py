@@ -19,7 +19,8 @@ from faultgen.model.bearing import BearingGeometry, bearing_frequencies
 from faultgen.model.spall import (
     JITTER_BOUND_FRACTION, Spall, add_spall_loss, angular_half_width_rad, edge_pivot_drop_m,
     effective_drop_m, effective_radius_m, jitter_history, jitter_table, no_spall_parameters,
-    race_contact_radius_m, slipped_ball_angles, spall_loss_history, spall_parameters,
+    ball_turns_hit, race_contact_radius_m, round_pit_drop_m, slipped_ball_angles, spall_loss_history,
+    spall_parameters, support_loss_fraction,
 )
 
 DB, DM = 7.94e-3, 39.04e-3                      # CWRU drive-end 6205-2RS JEM SKF
@@ -291,6 +292,26 @@ def test_ball_defect_alternates_races_with_their_own_drops():
         assert min(abs(pk - h_in) / h_in, abs(pk - h_out) / h_out) < 0.02   # peak sampled within 1 µs
 
 
+def test_ball_defect_misses_the_races_on_the_turns_drawn_and_only_those():
+    """With hit probability p the defect meets both races on a turn or on neither, as often as a
+    Bernoulli(p) draw per turn says (binomial bound), on the turns :func:`ball_turns_hit` names."""
+    dt = 2e-6
+    size, p_hit, seed = 0.533e-3, 0.4, 987654321
+    t, full = _history(Spall("ball", size, 0.3e-3, ball_index=3), 0.5, dt)
+    _, part = _history(Spall("ball", size, 0.3e-3, ball_index=3, hit_probability=p_hit, hit_seed=seed), 0.5, dt)
+    spin = 2 * np.pi * FB * t
+    turn = np.floor((spin + 0.5 * np.pi) / (2 * np.pi)).astype(np.int64) + (1 << 20)
+    hit = ball_turns_hit(p_hit, seed, turn)
+    np.testing.assert_array_equal(part[:, 3], np.where(hit, full[:, 3], 0.0))   # same loss on a hit, none on a miss
+    turns = np.unique(turn[1:-1])                                               # whole turns
+    n, hits = turns.size, ball_turns_hit(p_hit, seed, turns).sum()
+    assert n > 30 and abs(hits - p_hit * n) < 4 * math.sqrt(n * p_hit * (1 - p_hit))
+    draws = ball_turns_hit(0.25, 42, np.arange(1 << 20, (1 << 20) + 40000))
+    assert abs(draws.mean() - 0.25) < 4 * math.sqrt(0.25 * 0.75 / draws.size)
+    assert 0.15 < np.mean(draws[1:] & draws[:-1]) / 0.25 < 0.35                # successive turns independent
+    assert not np.array_equal(draws, ball_turns_hit(0.25, 43, np.arange(1 << 20, (1 << 20) + 40000)))
+
+
 @pytest.mark.parametrize("location, size", [("inner", 0.178e-3), ("inner", 0.533e-3), ("outer", 0.533e-3),
                                             ("ball", 0.533e-3)])
 def test_pass_duration_is_size_over_contact_speed(location, size):
@@ -410,6 +431,8 @@ def test_jitter_spreads_the_outer_pass_interval_as_expected():
     (dict(location="outer", size_m=1e-4, depth_m=1e-4, profile="round"), "fault.edge_profile"),
     (dict(location="outer", size_m=1e-4, depth_m=1e-4, edge_fraction=0.0), "fault.edge_fraction"),
     (dict(location="ball", size_m=1e-4, depth_m=1e-4, ball_index=-1), "fault.ball_index"),
+    (dict(location="ball", size_m=1e-4, depth_m=1e-4, hit_probability=0.0), "fault.ball_hit_probability"),
+    (dict(location="ball", size_m=1e-4, depth_m=1e-4, hit_probability=1.5), "fault.ball_hit_probability"),
 ])
 def test_bad_spall_is_one_line_naming_the_key(kwargs, key):
     with pytest.raises(InputError) as info:
@@ -437,3 +460,75 @@ def test_bad_jitter_fraction():
         jitter_table(Z, 1.0, 0.01, 0.2, 1)
     with pytest.raises(InputError, match="fault.jitter_fraction"):
         jitter_table(Z, 1.0, 0.01, -0.01, 1)
+
+
+# --------------------------------------------------------------------------- round pits narrower than the contact
+def _hamrock_brewe_ellipse(race, load_n, e_pa=2.075e11, nu=0.3):
+    """Contact ellipse semi-axes by the simplified formulas of Hamrock & Brewe (1983), "Simplified
+    solution for stresses and deformations", J. Lubr. Technol. 105, 171-177 (a few % accurate),
+    with the 6205's radii written out here: R_x along rolling, R_y across."""
+    r = DB / 2
+    gamma = DB / DM
+    race_r = DM * (1 - gamma) / 2 if race == "inner" else DM * (1 + gamma) / 2
+    groove = (0.52 if race == "inner" else 0.53) * DB
+    rx = 1 / (1 / r + (1 / race_r if race == "inner" else -1 / race_r))
+    ry = 1 / (1 / r - 1 / groove)
+    big_r = 1 / (1 / rx + 1 / ry)
+    kappa = 1.0339 * (ry / rx) ** 0.6360
+    e_bar = 1.0003 + 0.5968 * rx / ry
+    e_prime = e_pa / (1 - nu ** 2)
+    a = (6 * kappa ** 2 * e_bar * load_n * big_r / (math.pi * e_prime)) ** (1 / 3)
+    b = (6 * e_bar * load_n * big_r / (math.pi * kappa * e_prime)) ** (1 / 3)
+    return a, b
+
+
+@pytest.mark.parametrize("race", ["inner", "outer"])
+@pytest.mark.parametrize("load_n", [10.0, 50.0, 300.0])
+def test_contact_ellipse_against_hamrock_brewe(race, load_n):
+    a, b, approach = B.hertz_contact_ellipse(CWRU, race, load_n)
+    a_ref, b_ref = _hamrock_brewe_ellipse(race, load_n)
+    assert a == pytest.approx(a_ref, rel=0.03) and b == pytest.approx(b_ref, rel=0.03)
+    assert a > b                                                       # the long axis lies across the track
+    assert load_n == pytest.approx(B.hertz_point_contact_constant(CWRU, race) * approach ** 1.5, rel=1e-12)
+
+
+@pytest.mark.parametrize("u", [0.05, 0.3, 0.7, 1.0, 1.5])
+def test_support_loss_is_the_hertz_pressure_over_the_strip(u):
+    """Against the Hertz pressure integrated numerically over the ellipse (scipy dblquad)."""
+    from scipy.integrate import dblquad
+    a, b = 1.0, 0.1
+    p = lambda x, y: math.sqrt(max(0.0, 1 - x * x / b ** 2 - y * y / a ** 2))
+    edge = lambda y: b * math.sqrt(max(0.0, 1 - y * y / a ** 2))
+    total = dblquad(p, -a, a, lambda y: -edge(y), edge)[0]
+    c = min(u, 1.0) * a
+    strip = dblquad(p, -c, c, lambda y: -edge(y), edge)[0]
+    assert support_loss_fraction(u * a, a) == pytest.approx(strip / total, rel=1e-6)
+
+
+def test_round_pit_drop_lies_between_nothing_and_the_trench():
+    a, _, approach = B.hertz_contact_ellipse(CWRU, "inner", 50.0)
+    r_eff = effective_radius_m(CWRU, "inner")
+    drops = []
+    for size in (0.05e-3, 0.178e-3, 0.356e-3, 0.533e-3, 0.711e-3, 2 * a * 1.01):
+        h = effective_drop_m(size, 1e-3, r_eff)
+        d = round_pit_drop_m(h, size / 2, a, approach)
+        assert 0 < d <= h
+        drops.append(d)
+        if size >= 2 * a:
+            assert d == h                                              # as wide as the contact: a trench
+    assert np.all(np.diff(drops) > 0)
+    # the 0.007 in pit: a quarter of the support (f = 0.27), well under its geometric drop
+    f = support_loss_fraction(0.089e-3, a)
+    assert 0.2 < f < 0.35
+    assert round_pit_drop_m(effective_drop_m(0.178e-3, 1e-3, r_eff), 0.089e-3, a, approach) \
+        < 0.5 * effective_drop_m(0.178e-3, 1e-3, r_eff)
+
+
+def test_round_pit_parameters_and_bad_shape():
+    trench = spall_parameters(Spall("inner", 0.178e-3, 0.3e-3), CWRU)
+    pit = spall_parameters(Spall("inner", 0.178e-3, 0.3e-3, shape="round"), CWRU, reference_ball_load_n=50.0)
+    assert 0 < pit[9] < trench[9] and np.array_equal(np.delete(pit, 9), np.delete(trench, 9))
+    with pytest.raises(InputError, match="fault.shape"):
+        spall_parameters(Spall("inner", 0.178e-3, 0.3e-3, shape="round"), CWRU)
+    with pytest.raises(InputError, match="fault.shape"):
+        Spall("inner", 0.178e-3, 0.3e-3, shape="square")
