@@ -1,9 +1,10 @@
 """Benchmark of one simulation: real-time factor of the Newmark–Newton kernel.
 
 Prints, for ``recipes/unity.toml`` at its default accuracy settings (healthy and
-inner-race l = 9): the real-time factor (simulated seconds per wall second, one
-core), µs per internal step, Newton iterations and tangent factorisations per
-step, and the numba compile time of a fresh process; for ``recipes/cwru.toml``
+inner-race l = 9) and the paper's machine of ``recipes/quick.toml`` (healthy): the
+real-time factor (simulated seconds per wall second, one core), µs per internal
+step, Newton iterations and tangent factorisations per step, and the numba
+compile time of a fresh process; for ``recipes/cwru.toml``
 (issue #13 targets) the real-time factor of an outer-race spall at 12 kHz output
 (band 4.8 kHz, target >= 10) and at 48 kHz (band 19.2 kHz, target >= 3), beside a
 healthy run. Comparison runs:
@@ -39,6 +40,7 @@ from faultgen.solver import modal, newmark  # noqa: E402
 
 UNITY = str(ROOT / "recipes" / "unity.toml")
 CWRU = str(ROOT / "recipes" / "cwru.toml")
+QUICK = str(ROOT / "recipes" / "quick.toml")
 TARGET_RTF = 10.0
 #: issue #13: cwru.toml with an outer-race spall, one core
 RIG_TARGETS = {12000.0: 10.0, 48000.0: 3.0}
@@ -119,6 +121,7 @@ def main(quick: bool = False) -> dict:
         "healthy": kernel_speed({}, duration),
         "inner_l9": kernel_speed({"fault.type": "inner", "fault.order": 9}, duration),
         "healthy_exact_newton": kernel_speed({}, duration / 5, reuse_tangent=False, repeat=1),
+        "paper_quick": kernel_speed({}, duration, recipe_path=QUICK),
         "simulate_end_to_end": simulate_speed({}, duration),
         "solve_ivp": solve_ivp_comparison(0.02 if quick else 0.05),
         "compile_s": compile_time(),
@@ -136,6 +139,10 @@ def main(quick: bool = False) -> dict:
         r = results[name]
         print(f"{name:<22} {r['real_time_factor']:16.1f} {r['us_per_step']:8.2f} {r['newton_iterations_per_step']:15.2f} "
               f"{r['factorisations_per_step']:13.3f} {r['real_time_factor'] / TARGET_RTF:11.2f}x")
+    q = results["paper_quick"]
+    print(f"quick.toml (the paper's machine: 4 Hertz bearings of 10 balls, helical mesh; {q['modes']} modes), healthy "
+          f"kernel: real-time factor {q['real_time_factor']:.1f}, {q['us_per_step']:.2f} us/step, "
+          f"{q['newton_iterations_per_step']:.2f} Newton it/step")
     e = results["simulate_end_to_end"]
     print(f"faultgen.simulate end to end: real-time factor {e['real_time_factor']:.1f} "
           f"(integrator {100 * e['integrator_share']:.0f} % of the wall time)")

@@ -49,6 +49,60 @@ FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 # cache, datasets then differed in the last bit between runs.
 
 
+@functools.lru_cache(maxsize=None)
+def borrowing():
+    """``(borrow, keep_alive)``: numba intrinsics for reference-count-free array views in a kernel.
+
+    ``borrow(a)`` is a view of the array ``a`` (same data, shape and strides)
+    that holds no reference (its meminfo is NULL); ``keep_alive(x)`` does
+    nothing but is a use of ``x``.
+
+    numba counts the references to every array a kernel binds: each copy of an
+    array variable, each slice and each array argument of an inlined function
+    costs an atomic increment and decrement of the array's count, unless
+    numba's reference-count pruning removes the pair, which it does not in a
+    loop as branchy as the integrator's (measured: about 200 atomic pairs per
+    step, 40 % of the step time). A borrowed view, and every view made from
+    it, costs none.
+
+    A view must not outlive its array: borrow the arguments of the kernel (its
+    caller holds them) or arrays the kernel allocates and keeps alive with
+    ``keep_alive(array)`` (or a tuple of arrays) after its last use of the
+    views, since numba frees an array after the last use of its own variable.
+    Never return or store a borrowed view.
+    """
+    import numba
+
+    if numba.config.DISABLE_JIT:  # the kernels run as Python: the array itself, nothing to keep
+        return (lambda a: a), (lambda x: None)
+    from numba.core import types
+    from numba.extending import intrinsic
+    from numba.np.arrayobj import make_array, populate_array
+
+    @intrinsic
+    def borrow(typingctx, arr):
+        if not isinstance(arr, types.Array):
+            return None
+
+        def codegen(context, builder, sig, args):
+            src = make_array(arr)(context, builder, value=args[0])
+            dst = make_array(arr)(context, builder)
+            populate_array(dst, data=src.data, shape=src.shape, strides=src.strides, itemsize=src.itemsize,
+                           meminfo=None)
+            return dst._getvalue()
+
+        return arr(arr), codegen
+
+    @intrinsic
+    def keep_alive(typingctx, value):
+        def codegen(context, builder, sig, args):
+            return context.get_dummy_value()
+
+        return types.none(value), codegen
+
+    return borrow, keep_alive
+
+
 def single_threaded_blas():
     """Context manager: BLAS/LAPACK on one thread.
 

@@ -38,7 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._numba import FASTMATH, njit
+from .._numba import FASTMATH, borrowing, njit
 from ..model.bearing import ball_contact_forces
 from ..model.gear import mesh_stiffness_at
 from ..model.spall import add_spall_loss, slipped_ball_angles
@@ -46,6 +46,8 @@ from ..model.waviness import evaluate_waviness
 
 #: kernel status codes
 OK, NOT_CONVERGED, NOT_FINITE = 0, 1, 2
+
+_borrow, _keep_alive = borrowing()
 
 #: per-bearing record columns of the kernel: x, y, z (inner ring relative to the outer ring),
 #: radial force, axial force
@@ -202,14 +204,61 @@ def _scaled_max(v, scale):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def _matvec(a, x, out):
+    """out = a x (a C-contiguous (n, k)), four rows at a time: the four sums share the loads of x
+    and overlap their reductions (the rows are short: 10 to 70)."""
+    n, k = a.shape
+    i = 0
+    while i + 4 <= n:
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        for j in range(k):
+            xj = x[j]
+            s0 += a[i, j] * xj
+            s1 += a[i + 1, j] * xj
+            s2 += a[i + 2, j] * xj
+            s3 += a[i + 3, j] * xj
+        out[i] = s0
+        out[i + 1] = s1
+        out[i + 2] = s2
+        out[i + 3] = s3
+        i += 4
+    while i < n:
+        s = 0.0
+        for j in range(k):
+            s += a[i, j] * x[j]
+        out[i] = s
+        i += 1
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def _bearing_share(p, ph, hg, rg, out):
+    """out = ph − P[:, rg] hg: of ph = P h, the part of the bearing coordinates of h (the first rg),
+    given the mesh coordinate hg = h[rg] (rg = r: no mesh, out = ph)."""
+    if rg < ph.shape[0]:
+        for k in range(ph.shape[0]):
+            out[k] = ph[k] - p[k, rg] * hg
+    else:
+        for k in range(ph.shape[0]):
+            out[k] = ph[k]
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _ball_kinematics(t, cage_rate, slip, n_balls, cos_base, sin_base, jitter, jitter_offsets, jitter_knot_s,
                      wav_offsets, wav_channel, wav_rate, wav_amp, wav_phase, spall, shaft_rate, spin_rate,
                      cpsi, spsi, wav):
     """Ball angles ψj(t) (cos, sin), waviness and localized-defect losses of every bearing at
     time t (once per step; docs/model.md §14, §L.6). The arrays are the fields of
-    :class:`KernelModel` of the same names, bound once per kernel call: a tuple member taken
-    inside the step loop costs a reference count each time (measured: 2× the step time)."""
+    :class:`KernelModel` of the same names, bound once per kernel call as borrowed views
+    (:func:`faultgen._numba.borrowing`): a tuple member taken inside the step loop, and any
+    array slice or inlined-function argument of a counted array, costs a reference count
+    each time (measured: 2× the step time)."""
     nb = cage_rate.shape[0]
+    last_ang = math.nan  # the bearings of one shaft share their cage angle: one cos/sin for them
+    ca = 1.0
+    sa = 0.0
     for b in range(nb):
         z = n_balls[b]
         j0 = jitter_offsets[b]
@@ -219,8 +268,10 @@ def _ball_kinematics(t, cage_rate, slip, n_balls, cos_base, sin_base, jitter, ji
                                 cpsi[b, :z], spsi[b, :z])
         else:
             ang = (1.0 - slip[b]) * cage_rate[b] * t
-            ca = math.cos(ang)
-            sa = math.sin(ang)
+            if ang != last_ang:
+                ca = math.cos(ang)
+                sa = math.sin(ang)
+                last_ang = ang
             for j in range(z):
                 cpsi[b, j] = ca * cos_base[b, j] - sa * sin_base[b, j]
                 spsi[b, j] = sa * cos_base[b, j] + ca * sin_base[b, j]
@@ -326,7 +377,9 @@ def integrate(n_steps, step0, model, state, out):
     predictor), ``jinv`` and ``factored[0]`` (the explicit inverse of the tangent,
     valid when 1; only with ``reuse_tangent``), ``ring`` and ``ring_pos`` (the
     filter's history), ``stats`` [Newton iterations, factorisations, retried
-    steps, sub-steps]. Every field is bound to a local once per call.
+    steps, sub-steps]. Every field is bound to a local once per call, as a borrowed view
+    (:func:`faultgen._numba.borrowing`), and so are the scratch arrays: the step loop
+    counts no references.
 
     Newton stops when its last correction is below ``tol`` and the residual it
     removed (of the iterate before it) below ``residual_tol`` (a small correction
@@ -352,71 +405,75 @@ def integrate(n_steps, step0, model, state, out):
         :data:`OK`, or :data:`NOT_CONVERGED` / :data:`NOT_FINITE` with the step
         that failed and the size of its last Newton correction.
     """
-    # the model, bound once (see _ball_kinematics)
+    # the model and the state, bound once as borrowed views (no reference counts in the loop)
     dt_c = model.dt
-    damping_c = model.damping
-    d_inv_c = model.d_inv
-    u_c = model.u
-    ut_c = model.ut
-    p_c = model.p
-    ua = model.ua
-    pm = model.pm
+    damping_c = _borrow(model.damping)
+    d_inv_c = _borrow(model.d_inv)
+    ut_c = _borrow(model.ut)
+    p_c = _borrow(model.p)
+    ua = _borrow(model.ua)
+    pm = _borrow(model.pm)
     n_disp = model.n_disp
-    y_scale = model.y_scale
+    y_scale = _borrow(model.y_scale)
     hertz = model.hertz
-    qs_b = model.qs_b
-    fb0 = model.fb0
-    kb0 = model.kb0
-    cage_rate = model.cage_rate
-    slip = model.slip
-    jitter = model.jitter
-    jitter_offsets = model.jitter_offsets
-    jitter_knot_s = model.jitter_knot_s
-    spall = model.spall
-    shaft_rate = model.shaft_rate
-    spin_rate = model.spin_rate
-    n_balls = model.n_balls
-    cos_base = model.cos_base
-    sin_base = model.sin_base
-    wav_offsets = model.wav_offsets
-    wav_channel = model.wav_channel
-    wav_rate = model.wav_rate
-    wav_amp = model.wav_amp
-    wav_phase = model.wav_phase
-    geom = model.geom
-    hand = model.hand
-    preload = model.preload
-    clearance = model.clearance
-    kp = model.kp
+    qs_b = _borrow(model.qs_b)
+    fb0 = _borrow(model.fb0)
+    kb0 = _borrow(model.kb0)
+    cage_rate = _borrow(model.cage_rate)
+    slip = _borrow(model.slip)
+    jitter = _borrow(model.jitter)
+    jitter_offsets = _borrow(model.jitter_offsets)
+    jitter_knot_s = _borrow(model.jitter_knot_s)
+    spall = _borrow(model.spall)
+    shaft_rate = _borrow(model.shaft_rate)
+    spin_rate = _borrow(model.spin_rate)
+    n_balls = _borrow(model.n_balls)
+    cos_base = _borrow(model.cos_base)
+    sin_base = _borrow(model.sin_base)
+    wav_offsets = _borrow(model.wav_offsets)
+    wav_channel = _borrow(model.wav_channel)
+    wav_rate = _borrow(model.wav_rate)
+    wav_amp = _borrow(model.wav_amp)
+    wav_phase = _borrow(model.wav_phase)
+    geom = _borrow(model.geom)
+    hand = _borrow(model.hand)
+    preload = _borrow(model.preload)
+    clearance = _borrow(model.clearance)
+    kp = _borrow(model.kp)
     n_mesh = model.n_mesh
     mesh_hz = model.mesh_hz
-    mesh_shape = model.mesh_shape
+    mesh_shape = _borrow(model.mesh_shape)
     k_mean = model.k_mean
     static_mesh = model.static_mesh
-    rot_rate = model.rot_rate
-    rot_cos = model.rot_cos
-    rot_sin = model.rot_sin
+    rot_rate = _borrow(model.rot_rate)
+    rot_cos = _borrow(model.rot_cos)
+    rot_sin = _borrow(model.rot_sin)
     tol = model.tol
     residual_tol = model.residual_tol
     max_iter = model.max_iter
     reuse_tangent = model.reuse_tangent
     refresh_ratio = model.refresh_ratio
-    taps = model.taps
+    taps = _borrow(model.taps)
     steps_per_sample = model.steps_per_sample
     first_out_step = model.first_out_step
     sub_k = model.sub_k
-    to_fine = model.to_fine
-    eta = state.eta
-    deta = state.deta
-    ddeta = state.ddeta
-    h_hist_c = state.h_hist
-    jinv_c = state.jinv
-    factored_c = state.factored
-    ring = state.ring
-    ring_pos = state.ring_pos
-    stats = state.stats
+    to_fine = _borrow(model.to_fine)
+    eta = _borrow(state.eta)
+    deta = _borrow(state.deta)
+    ddeta = _borrow(state.ddeta)
+    h_hist_c = _borrow(state.h_hist)
+    jinv_c = _borrow(state.jinv)
+    factored_c = _borrow(state.factored)
+    ring = _borrow(state.ring)
+    ring_pos = _borrow(state.ring_pos)
+    stats = _borrow(state.stats)
+    damping_fc = _borrow(model.damping_f)
+    d_inv_fc = _borrow(model.d_inv_f)
+    ut_fc = _borrow(model.ut_f)
+    p_fc = _borrow(model.p_f)
+    dt_f = model.dt_f
     m = d_inv_c.shape[0]
-    r = u_c.shape[1]
+    r = ut_c.shape[0]
     nb = qs_b.shape[0]
     na = ua.shape[0]
     zmax = cos_base.shape[1]
@@ -425,36 +482,84 @@ def integrate(n_steps, step0, model, state, out):
     ncol = ring.shape[1]
     if ncol != N_BEARING_COLUMNS * nb + 2 * na + n_disp or out.shape[1] != ncol or taps.shape[0] != ring.shape[0]:
         raise ValueError("integrate: ring, out, taps and the output rows do not fit together")
-    bt = np.empty(m)
-    grot = np.zeros(m)
-    cvec = np.empty(r)
-    y = np.empty(r)
-    lu = np.empty((r, r))
-    piv = np.empty(r, np.int64)
-    h = np.empty(r)
-    hmat = np.zeros((nb, 5, 5))
-    fvec = np.empty(r)
-    forces = np.zeros((nb, 5))
-    wav = np.zeros((nb, 5, zmax))
-    q5 = np.empty(5)
-    fb = np.empty(5)
-    kb = np.empty((5, 5))
-    cpsi = np.empty((nb, zmax))
-    spsi = np.empty((nb, zmax))
-    eta_new = np.empty(m)
-    hpred = np.empty(r)
-    col = np.empty(r)
-    ones = np.ones(m)
-    back = np.ones(m)
+    # scratch arrays: each x_own is kept alive to the end (_keep_alive) for its borrowed view x
+    bt_own = np.empty(m)
+    bt = _borrow(bt_own)
+    grot_own = np.zeros(m)
+    grot = _borrow(grot_own)
+    cvec_own = np.empty(r)
+    cvec = _borrow(cvec_own)
+    y_own = np.empty(r)
+    y = _borrow(y_own)
+    lu_own = np.empty((r, r))
+    lu = _borrow(lu_own)
+    piv_own = np.empty(r, np.int64)
+    piv = _borrow(piv_own)
+    h_own = np.empty(r)
+    h = _borrow(h_own)
+    hmat_own = np.zeros((nb, 5, 5))
+    hmat = _borrow(hmat_own)
+    fvec_own = np.empty(r)
+    fvec = _borrow(fvec_own)
+    forces_own = np.zeros((nb, 5))
+    forces = _borrow(forces_own)
+    wav_own = np.zeros((nb, 5, zmax))
+    wav = _borrow(wav_own)
+    q5_own = np.empty(5)
+    q5 = _borrow(q5_own)
+    fb_own = np.empty(5)
+    fb = _borrow(fb_own)
+    kb_own = np.empty((5, 5))
+    kb = _borrow(kb_own)
+    cpsi_own = np.empty((nb, zmax))
+    cpsi = _borrow(cpsi_own)
+    spsi_own = np.empty((nb, zmax))
+    spsi = _borrow(spsi_own)
+    uh_own = np.empty(m)
+    uh = _borrow(uh_own)
+    phpred_own = np.empty(r)
+    phpred = _borrow(phpred_own)
+    col_own = np.empty(r)
+    col = _borrow(col_own)
+    ones_own = np.ones(m)
+    ones = _borrow(ones_own)
+    back_own = np.ones(m)
+    back = _borrow(back_own)
     if sub_k > 1:
         for i in range(m):
             back[i] = 1.0 / to_fine[i]
-    h_hist_f = np.empty((3, r))
-    jinv_f = np.empty((r, r))
-    factored_f = np.zeros(1, np.int64)
+    h_hist_f_own = np.empty((3, r))
+    h_hist_f = _borrow(h_hist_f_own)
+    # P h of the last iterate, and the bearing share of P h of the three h in h_hist (the
+    # predictor's extrapolation of P h, an r-vector, rather than a product with P every step);
+    # rebuilt from the state at every call, exactly as the steps build it
+    ph_own = np.empty(r)
+    ph = _borrow(ph_own)
+    ph_hist_c_own = np.empty((3, r))
+    ph_hist_c = _borrow(ph_hist_c_own)
+    ph_hist_f_own = np.empty((3, r))
+    ph_hist_f = _borrow(ph_hist_f_own)
+    for row in range(3):
+        _matvec(p_c, h_hist_c[row], ph)
+        _bearing_share(p_c, ph, h_hist_c[row, rg] if n_mesh else 0.0, rg, ph_hist_c[row])
+    jinv_f_own = np.empty((r, r))
+    jinv_f = _borrow(jinv_f_own)
+    factored_f_own = np.zeros(1, np.int64)
+    factored_f = _borrow(factored_f_own)
+    out_own = out
+    out = _borrow(out_own)
     ntaps = taps.shape[0]
     n_out = out.shape[0]
-    rec = np.empty(ncol)
+    # the nonzero taps (half-band filters, 2 steps per sample, have every other tap zero)
+    nz_taps_own = np.empty(ntaps, np.int64)
+    nz_taps = _borrow(nz_taps_own)
+    n_nz = 0
+    for j in range(ntaps):
+        if taps[j] != 0.0:
+            nz_taps[n_nz] = j
+            n_nz += 1
+    rec_own = np.empty(ncol)
+    rec = _borrow(rec_own)
     base_a = N_BEARING_COLUMNS * nb
     res = 0.0
     for n in range(n_steps):
@@ -465,13 +570,12 @@ def integrate(n_steps, step0, model, state, out):
         while True:
             if attempt == 0:
                 t = t_step
-                dt, damping, d_inv, u, ut, p, fsc = dt_c, damping_c, d_inv_c, u_c, ut_c, p_c, ones
-                h_hist, jinv, factored = h_hist_c, jinv_c, factored_c
+                dt, damping, d_inv, ut, p, fsc = dt_c, damping_c, d_inv_c, ut_c, p_c, ones
+                h_hist, ph_hist, jinv, factored = h_hist_c, ph_hist_c, jinv_c, factored_c
             else:
-                t = t_step - dt_c + attempt * model.dt_f
-                dt, damping, d_inv, u, ut, p, fsc = model.dt_f, model.damping_f, model.d_inv_f, model.u_f, \
-                    model.ut_f, model.p_f, back
-                h_hist, jinv, factored = h_hist_f, jinv_f, factored_f
+                t = t_step - dt_c + attempt * dt_f
+                dt, damping, d_inv, ut, p, fsc = dt_f, damping_fc, d_inv_fc, ut_fc, p_fc, back
+                h_hist, ph_hist, jinv, factored = h_hist_f, ph_hist_f, jinv_f, factored_f
             a0 = 4.0 / (dt * dt)
             a1 = 2.0 / dt
             a2 = 4.0 / dt
@@ -486,32 +590,26 @@ def integrate(n_steps, step0, model, state, out):
                 for i in range(m):
                     b_i = a0 * eta[i] + a2 * deta[i] + ddeta[i] + damping[i] * (a1 * eta[i] + deta[i])
                     bt[i] = d_inv[i] * b_i
-            for k in range(r):
-                s = 0.0
-                for i in range(m):
-                    s += ut[k, i] * bt[i]
-                cvec[k] = s
+            _matvec(ut, bt, cvec)
             if hertz:
                 _ball_kinematics(t, cage_rate, slip, n_balls, cos_base, sin_base, jitter, jitter_offsets,
                                  jitter_knot_s, wav_offsets, wav_channel, wav_rate, wav_amp, wav_phase, spall,
                                  shaft_rate, spin_rate, cpsi, spsi, wav)
             kv = k_mean * mesh_stiffness_at(t, mesh_hz, mesh_shape) if n_mesh else 0.0
             # predictor: the step equation y = c − P h(y) solved with the bearing terms
-            # extrapolated from the last three steps and the mesh term, which is linear
-            # in y_g with the known kv(t), solved exactly
-            for k in range(rg):
-                hpred[k] = 3.0 * h_hist[0, k] - 3.0 * h_hist[1, k] + h_hist[2, k]
-            if n_mesh:
-                s = cvec[rg] - p[rg, rg] * kv * static_mesh
-                for j in range(rg):
-                    s -= p[rg, j] * hpred[j]
-                yg = s / (1.0 + p[rg, rg] * kv)
-                hpred[rg] = kv * (yg + static_mesh)
+            # extrapolated from the last three steps (their share of P h is: an r-vector,
+            # no product with P) and the mesh term, which is linear in y_g with the known
+            # kv(t), solved exactly
             for k in range(r):
-                s = cvec[k]
-                for j in range(r):
-                    s -= p[k, j] * hpred[j]
-                y[k] = s
+                phpred[k] = 3.0 * ph_hist[0, k] - 3.0 * ph_hist[1, k] + ph_hist[2, k]
+            if n_mesh:
+                yg = (cvec[rg] - p[rg, rg] * kv * static_mesh - phpred[rg]) / (1.0 + p[rg, rg] * kv)
+                hg = kv * (yg + static_mesh)
+                for k in range(r):
+                    y[k] = cvec[k] - phpred[k] - p[k, rg] * hg
+            else:
+                for k in range(r):
+                    y[k] = cvec[k] - phpred[k]
             status = NOT_CONVERGED
             dy_prev = 0.0
             res = 0.0
@@ -519,11 +617,9 @@ def integrate(n_steps, step0, model, state, out):
                 refresh = (factored[0] == 0) or (not reuse_tangent)
                 _nonlinear_terms(y, kv, hertz, qs_b, fb0, kb0, n_balls, geom, hand, preload, clearance, kp, n_mesh,
                                  static_mesh, cpsi, spsi, wav, h, hmat, refresh, forces, q5, fb, kb)
+                _matvec(p, h, ph)
                 for k in range(r):
-                    s = y[k] - cvec[k]
-                    for j in range(r):
-                        s += p[k, j] * h[j]
-                    fvec[k] = s
+                    fvec[k] = ph[k] + (y[k] - cvec[k])
                 if refresh:
                     stats[1] += 1
                     # tangent I + P H with H = blockdiag(hmat[b], kv)
@@ -559,11 +655,7 @@ def integrate(n_steps, step0, model, state, out):
                     for k in range(r):
                         col[k] = fvec[k]
                 else:
-                    for k in range(r):
-                        s = 0.0
-                        for j in range(r):
-                            s += jinv[k, j] * fvec[j]
-                        col[k] = s
+                    _matvec(jinv, fvec, col)
                 res = 0.0
                 finite = True
                 for k in range(r):
@@ -593,18 +685,23 @@ def integrate(n_steps, step0, model, state, out):
                     h_hist[2, k] = h_hist[1, k]
                     h_hist[1, k] = h_hist[0, k]
                     h_hist[0, k] = h[k]
+                    ph_hist[2, k] = ph_hist[1, k]
+                    ph_hist[1, k] = ph_hist[0, k]
+                _bearing_share(p, ph, h[rg] if n_mesh else 0.0, rg, ph_hist[0])
                 # modal update with the converged nonlinear terms
+                # U h by columns (axpy over the m modes: no reductions of r-long rows)
                 for i in range(m):
-                    s = bt[i]
-                    di = d_inv[i]
-                    for k in range(r):
-                        s -= di * u[i, k] * h[k]
-                    eta_new[i] = s
+                    uh[i] = 0.0
+                for k in range(r):
+                    hk = h[k]
+                    for i in range(m):
+                        uh[i] += ut[k, i] * hk
                 for i in range(m):
-                    acc = a0 * (eta_new[i] - eta[i]) - a2 * deta[i] - ddeta[i]
+                    e_new = bt[i] - d_inv[i] * uh[i]
+                    acc = a0 * (e_new - eta[i]) - a2 * deta[i] - ddeta[i]
                     deta[i] = deta[i] + 0.5 * dt * (ddeta[i] + acc)
                     ddeta[i] = acc
-                    eta[i] = eta_new[i]
+                    eta[i] = e_new
             else:
                 factored[0] = 0
             if attempt == 0:
@@ -618,6 +715,11 @@ def integrate(n_steps, step0, model, state, out):
                 for k in range(r):
                     for row in range(3):
                         h_hist_f[row, k] = h_hist_c[0, k]
+                _matvec(p_fc, h_hist_f[0], ph)
+                _bearing_share(p_fc, ph, h_hist_f[0, rg] if n_mesh else 0.0, rg, ph_hist_f[0])
+                for k in range(r):
+                    ph_hist_f[1, k] = ph_hist_f[0, k]
+                    ph_hist_f[2, k] = ph_hist_f[0, k]
                 factored_f[0] = 0
                 attempt = 1
                 continue
@@ -631,6 +733,11 @@ def integrate(n_steps, step0, model, state, out):
                     for k in range(r):
                         for row in range(3):
                             h_hist_c[row, k] = h[k]
+                    _matvec(p_c, h_hist_c[0], ph)
+                    _bearing_share(p_c, ph, h_hist_c[0, rg] if n_mesh else 0.0, rg, ph_hist_c[0])
+                    for k in range(r):
+                        ph_hist_c[1, k] = ph_hist_c[0, k]
+                        ph_hist_c[2, k] = ph_hist_c[0, k]
                 factored_c[0] = 0
                 break
             attempt += 1
@@ -643,23 +750,14 @@ def integrate(n_steps, step0, model, state, out):
                 rec[base + c] = qs_b[b, c] + y[5 * b + c]
             rec[base + 3] = math.sqrt(forces[b, 0] ** 2 + forces[b, 1] ** 2)
             rec[base + 4] = forces[b, 2]
+        _matvec(ua, ddeta, rec[base_a:base_a + na])
+        # massless part of the output displacements, −P_m h (its acceleration is
+        # added after decimation, by a band-limited second derivative)
+        _matvec(pm, h, rec[base_a + na:base_a + 2 * na])
         for row in range(na):
-            s = 0.0
-            for i in range(m):
-                s += ua[row, i] * ddeta[i]
-            rec[base_a + row] = s
-            # massless part of the output displacements, −P_m h (its acceleration is
-            # added after decimation, by a band-limited second derivative)
-            s = 0.0
-            for k in range(r):
-                s -= pm[row, k] * h[k]
-            rec[base_a + na + row] = s
-        for kd in range(n_disp):
-            row = na - n_disp + kd
-            s = 0.0
-            for i in range(m):
-                s += ua[row, i] * eta[i]
-            rec[base_a + 2 * na + kd] = s
+            rec[base_a + na + row] = -rec[base_a + na + row]
+        if n_disp > 0:
+            _matvec(ua[na - n_disp:], eta, rec[base_a + 2 * na:base_a + 2 * na + n_disp])
         pos = ring_pos[0]
         for c in range(ncol):
             ring[pos, c] = rec[c]
@@ -671,15 +769,36 @@ def integrate(n_steps, step0, model, state, out):
             if i_out < n_out:
                 for c in range(ncol):
                     rec[c] = 0.0
-                for j in range(ntaps):
-                    tj = taps[j]
-                    if tj == 0.0:  # half-band filters (2 steps per sample) have every other tap zero
-                        continue
-                    idx = pos - j
-                    if idx < 0:
-                        idx += ntaps
+                # the nonzero taps four at a time: one pass over the accumulated row per four
+                q = 0
+                while q + 4 <= n_nz:
+                    i0 = pos - nz_taps[q]
+                    i1 = pos - nz_taps[q + 1]
+                    i2 = pos - nz_taps[q + 2]
+                    i3 = pos - nz_taps[q + 3]
+                    i0 += ntaps if i0 < 0 else 0
+                    i1 += ntaps if i1 < 0 else 0
+                    i2 += ntaps if i2 < 0 else 0
+                    i3 += ntaps if i3 < 0 else 0
+                    t0 = taps[nz_taps[q]]
+                    t1 = taps[nz_taps[q + 1]]
+                    t2 = taps[nz_taps[q + 2]]
+                    t3 = taps[nz_taps[q + 3]]
+                    for c in range(ncol):
+                        rec[c] += t0 * ring[i0, c] + t1 * ring[i1, c] + t2 * ring[i2, c] + t3 * ring[i3, c]
+                    q += 4
+                while q < n_nz:
+                    idx = pos - nz_taps[q]
+                    idx += ntaps if idx < 0 else 0
+                    tj = taps[nz_taps[q]]
                     for c in range(ncol):
                         rec[c] += tj * ring[idx, c]
+                    q += 1
                 for c in range(ncol):
                     out[i_out, c] = rec[c]
+    # the arrays behind the borrowed views live to here
+    _keep_alive((bt_own, grot_own, cvec_own, y_own, lu_own, piv_own, h_own, hmat_own, fvec_own, forces_own, wav_own,
+                 q5_own, fb_own, kb_own, cpsi_own, spsi_own, uh_own, phpred_own, col_own, ones_own, back_own,
+                 h_hist_f_own, ph_own, ph_hist_c_own, ph_hist_f_own, jinv_f_own, factored_f_own, out_own, rec_own,
+                 nz_taps_own))
     return OK, step0 + n_steps, 0.0

@@ -156,3 +156,38 @@ def test_prewarp_puts_the_discrete_resonance_at_the_physical_frequency():
         results[name] = np.abs(x[-n // 5:]).max()
     assert results["prewarp"] == pytest.approx(target, rel=0.01)
     assert abs(results["plain"] / target - 1) > 0.2
+
+
+@pytest.mark.parametrize("recipe, sets, retried", [
+    ("unity", {"fault.type": "inner", "fault.order": 9}, False),  # Hertz bearings, waviness, mesh
+    ("cwru", {"fault.type": "outer"}, False),                      # spall, slip and jitter, rotating load
+    ("cwru", {"fault.type": "outer", "fault.size_m": 5.334e-4,     # steps retried as sub-steps
+              "simulation.max_newton_iterations": 2}, True),
+])
+def test_integration_in_chunks_is_bitwise_the_integration_in_one_call(recipe, sets, retried):
+    """The kernel keeps everything between calls in its state (the simulation integrates in
+    chunks): any split of the steps into calls gives the same bits, records and state."""
+    import faultgen
+    from faultgen.model import system as sm
+    from faultgen.model.faults import fault_inputs
+
+    r = faultgen.load_recipe(recipe, {**sets, "simulation.duration_s": 0.02, "simulation.settle_s": 0.0})
+    s = sm.build_system(r)
+    seeds = np.random.SeedSequence(r["simulation.seed"]).spawn(3)
+    model, _ = modal.prepare(s, r, fault_inputs(s, r, np.random.default_rng(seeds[0]), seeds[2], 0.0))
+    model = model._replace(first_out_step=1)
+    n_steps = int(round(0.02 / model.dt))
+    runs = []
+    for bounds in ([0, n_steps], [0, 1, 2, 37, n_steps // 2 + 1, n_steps]):
+        state = modal.new_state(model)
+        modal.initial_acceleration(model, state)
+        out = np.zeros((n_steps // model.steps_per_sample + 1, state.ring.shape[1]))
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            status = newmark.integrate(b - a, a, model, state, out)
+            assert status[0] == newmark.OK
+        runs.append((out, state))
+    (out1, st1), (out2, st2) = runs
+    assert (st1.stats[2] > 0) == retried
+    assert np.array_equal(out1, out2)
+    for name in st1._fields:
+        assert np.array_equal(getattr(st1, name), getattr(st2, name)), name
