@@ -115,8 +115,9 @@ import numpy as np
 import scipy.ndimage
 
 from ..errors import InputError
-from .envelope import _analytic, _band_sk, _kurtogram_rows, _spectra
+from .envelope import _band_analytic, _band_sk, _kurtogram_rows, _spectra
 from .spectra import amplitude_spectrum
+from .statistics import shape_factors_rows
 
 __all__ = ["HYPOTHESES", "BANDS", "TOLERANCE_BINS", "SLIP_PCT", "DiagLine", "hypothesis_lines",
            "diagnostic_names", "diagnostic_features", "window_collisions", "bearing_rates",
@@ -335,19 +336,6 @@ def _summaries(db: np.ndarray, lines) -> list:
     return cols
 
 
-def _moments(x: np.ndarray):
-    """Kurtosis (Pearson), crest factor, impulse factor of the rows of ``x`` about their mean."""
-    d = x - x.mean(axis=-1, keepdims=True)
-    d2 = d * d
-    m2 = d2.mean(axis=-1)
-    m4 = (d2 * d2).mean(axis=-1)
-    peak = np.abs(d).max(axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        pos = m2 > 0
-        return (np.where(pos, m4 / (m2 * m2), np.nan), np.where(pos, peak / np.sqrt(m2), np.nan),
-                np.where(pos, peak / np.abs(d).mean(axis=-1), np.nan))
-
-
 def _band_block(sp, bands: np.ndarray, sk: np.ndarray, fs: float, plan, lines) -> np.ndarray:
     """All columns of one band kind for the C rows, (C, columns of the band); NaN rows where no band."""
     c = bands.shape[0]
@@ -356,10 +344,7 @@ def _band_block(sp, bands: np.ndarray, sk: np.ndarray, fs: float, plan, lines) -
     ok = np.isfinite(bands[:, 0]) & (bands[:, 1] > bands[:, 0])
     if not ok.any():
         return out
-    f = np.arange(sp.envelope.shape[-1]) * sp.bin_hz
-    mask = (f[None, :] >= bands[ok, :1]) & (f[None, :] <= bands[ok, 1:])
-    mask[:, 0] = False
-    z = _analytic(np.where(mask, sp.envelope[ok], 0.0), sp.n)
+    z = _band_analytic(sp if ok.all() else sp.rows(ok), bands[ok])
     env = np.abs(z)
     spec = amplitude_spectrum(env, fs).amplitude
     db = _line_db(spec, plan)
@@ -369,8 +354,8 @@ def _band_block(sp, bands: np.ndarray, sk: np.ndarray, fs: float, plan, lines) -
         med = np.median(seg, axis=-1)
         peak_db = np.where(med > 0, 20.0 * np.log10(seg.max(axis=-1) / med), np.nan)
     ses = amplitude_spectrum(env * env, fs).amplitude[:, lo:hi]
-    ses_k, _, _ = _moments(ses)
-    kurt, crest, impulse = _moments(z.real)
+    ses_k, _, _ = shape_factors_rows(ses)
+    kurt, crest, impulse = shape_factors_rows(z.real)
     cols = _summaries(db, lines) + [peak_db, ses_k, kurt, crest, impulse, sk[ok]]
     out[ok] = np.column_stack(cols)
     return out
@@ -403,8 +388,7 @@ def diagnostic_features(x, fs_hz: float, bearing: dict, *, spectra=None) -> np.n
     rates = bearing_rates(bearing)
     sp = spectra if spectra is not None else _spectra(x2, fs)
     if sp.envelope.ndim == 1:
-        from dataclasses import replace
-        sp = replace(sp, kurtogram=sp.kurtogram[None, :], envelope=sp.envelope[None, :])
+        sp = sp.rows(None)                      # one row: (1, M)
     m_full = sp.envelope.shape[-1]
     plan = _plan(rates, float(sp.bin_hz), m_full)
     lines = plan[0]
@@ -458,16 +442,14 @@ def rule_ratios(x, fs_hz: float, bearing: dict, *, band_hz=RULE_BAND_HZ, window_
     fs = float(fs_hz)
     fr, ftf, bsf, bpfo, bpfi = bearing_rates(bearing)
     sp = spectra if spectra is not None else _spectra(x2, fs, need_kurtogram=False)
-    env_spec = sp.envelope if sp.envelope.ndim == 2 else sp.envelope[None, :]
     lo, hi = float(band_hz[0]), min(float(band_hz[1]), 0.95 * 0.5 * fs)
     c = x2.shape[0]
     if not hi > lo:
         out = np.full((c, 3), np.nan)
         return out[0] if one else out
-    f = np.arange(env_spec.shape[-1]) * sp.bin_hz
-    mask = (f >= lo) & (f <= hi)
-    mask[0] = False
-    env = np.abs(_analytic(np.where(mask[None, :], env_spec, 0.0), sp.n))
+    if sp.envelope.ndim == 1:
+        sp = sp.rows(None)                      # one row: (1, M)
+    env = np.abs(_band_analytic(sp, (lo, hi)))
     a = amplitude_spectrum(env, fs).amplitude
     fe = np.arange(a.shape[-1]) * sp.bin_hz
     lines = np.array([bpfi, bpfo, 2.0 * bsf])

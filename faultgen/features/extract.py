@@ -49,38 +49,55 @@ envelope order bands; 3380 for the default subset (accelerations and bearing for
 
 Computation
 -----------
-The channels of one bearing share their line set, so they are computed together
-(:func:`_group_features`): one call per group for each FFT (Hann spectrum, the two
-windowed spectra of the kurtogram and the envelope, the envelope's analytic signal
-and its spectrum), each kurtogram level, each line search and each sideband set,
-instead of one call per channel; the per-channel plan and column names are cached per
-(channel names, machine, config). Each row's values are what the single-channel path
-(:func:`_channel_features`) gives for that channel alone (tested to 1e-12 of each
-feature family). Against the code before issue #15 the columns are the same and
-every spectrum, line, sideband, statistic and kurtogram band is unchanged; the
-envelope's analytic signal is now taken from the band's one-sided spectrum in one
-inverse FFT (:func:`faultgen.features.envelope._analytic`) instead of
-``hilbert(irfft(...))``, which agrees to 1e-15 of the envelope, so the envelope line
-amplitudes agree to 1e-13 of the channel's largest, their SNR to 1e-10 dB, and the
-envelope order-band RMS to 1e-8 of the channel's largest band (the smallest bands
-are at the rounding level of the envelope spectrum, where both are noise).
+The records of a run are computed together (:func:`_record_features`, in calls of at
+most :data:`_SAMPLES_PER_CALL` samples): one call for all of them for each operation
+that does not depend on the lines (time statistics, the Hann spectrum, the two
+windowed spectra of the kurtogram and the envelope, each kurtogram level for the rows
+that admit it, the envelope's analytic signal and its spectrum), and one call per line
+group (channels with equal lines, minimum band and diagnostic kinematics: the channels
+of a bearing, and of bearings of one design on one shaft) for each line search,
+sideband set and order-band set. What does not depend on the data is cached: the
+per-channel plan and column names per (channel names, machine, config), and per line
+group and record grid the line frequencies and search windows (:class:`_Grid`, and the
+index plans of :func:`faultgen.features.spectra.measure_lines` and
+:func:`~faultgen.features.spectra.band_rms`). Each row's values are what the
+single-channel path (:func:`_channel_features`) gives for that channel alone (tested to
+1e-12 of each feature family).
+
+Against the code before issue #15 the columns are the same and every spectrum, line,
+sideband, statistic and kurtogram band is unchanged; the envelope's analytic signal
+is taken from the band's one-sided spectrum in one inverse FFT
+(:func:`faultgen.features.envelope._band_analytic`) instead of ``hilbert(irfft(...))``,
+which agrees to 1e-15 of the envelope, so the envelope line amplitudes agree to 1e-13
+of the channel's largest, their SNR to 1e-10 dB, and the envelope order-band RMS to
+1e-8 of the channel's largest band (the smallest bands are at the rounding level of
+the envelope spectrum, where both are noise). The second round of issue #15 (one call
+per run instead of per bearing, cached search plans, the kurtogram screened in single
+precision, :func:`faultgen.features.envelope._kurtogram_rows`) changes no value beyond
+rounding: against the first, on quick.toml, cwru, mfpt and paper runs under nine
+configurations, every value agrees to 1e-13 (most bit for bit; the band SKs to 1e-15,
+and the diagnostic ``ses_kurtosis`` of groups of several channels to 1e-13, which
+already depended at that level on which channels share a call). The envelope
+order-band RMS at the rounding level stays bit for bit: it needs the envelope spectrum
+unchanged to the last bit (a relative change of 2e-16 of the envelope moves it by up
+to 1e-4), which the FFTs give whatever rows share a call.
 """
 from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError
 from ..signals import BEARINGS, CHANNEL_QUANTITIES
 from .diagnostic import diagnostic_features, diagnostic_names
-from .envelope import _band_sk, _envelope, _kurtogram_rows, _spectra, choose_band
+from .envelope import _band_sk, _envelope, _kurtogram_rows, _spectra, _spectra_of_centred, choose_band
 from .lines import ChannelLines, bearing_of_channel, channel_lines, max_rate_hz
-from .sidebands import sideband_indicators
-from .spectra import AmplitudeSpectrum, amplitude_spectrum, band_rms, measure_lines
-from .statistics import STATISTICS, time_statistics, time_statistics_rows
+from .sidebands import SidebandPlan, sideband_db, sideband_indicators, sideband_plan
+from .spectra import AmplitudeSpectrum, _spectrum_of_centred, amplitude_spectrum, band_rms, measure_lines
+from .statistics import STATISTICS, _statistics_of_centred, time_statistics
 
 __all__ = [
     "DEFAULT_QUANTITIES",
@@ -309,7 +326,8 @@ def _plan_key(channel_names, machine: dict, cfg: FeatureConfig):
 
 
 def _cached_plan(channel_names, machine: dict, cfg: FeatureConfig):
-    """``(plans, names)``: :func:`plan_features` and the column names of each plan, cached.
+    """``(plans, names, groups)``: :func:`plan_features`, the column names of each plan, and
+    the groups of plans computed together (:func:`_line_groups`), cached.
 
     The plan depends only on the channel names, the machine frequencies and the config
     (never on the data), so the runs of a data set at one speed share it.
@@ -319,11 +337,75 @@ def _cached_plan(channel_names, machine: dict, cfg: FeatureConfig):
     if hit is not None:
         return hit
     plans = plan_features(channel_names, machine, cfg)
-    hit = (plans, [_channel_names_of(plan, cfg) for plan in plans])
+    hit = (plans, [_channel_names_of(plan, cfg) for plan in plans], _line_groups(plans))
     if key is not None:
         if len(_PLAN_CACHE) >= _PLAN_CACHE_SIZE:
             _PLAN_CACHE.clear()
         _PLAN_CACHE[key] = hit
+    return hit
+
+
+@dataclass
+class _LineGroup:
+    """Plans whose lines are searched together (:func:`_record_features`) and their :class:`_Grid` per record grid."""
+
+    members: list
+    grids: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """What a line group's features need on one record grid (N samples at fs) besides the data.
+
+    Line frequencies and search half-widths (Hz) of the spectrum and the envelope
+    spectrum, the sideband plan (None without a mesh) and the order-band edges (Hz).
+    """
+
+    spectrum_hz: np.ndarray
+    spectrum_halfwidth_hz: np.ndarray
+    rate_hz: np.ndarray
+    rate_halfwidth_hz: np.ndarray
+    sidebands: SidebandPlan | None
+    order_edges_hz: np.ndarray
+    envelope_order_edges_hz: np.ndarray
+
+
+def _line_groups(plans) -> list:
+    """:class:`_LineGroup` of the plans sharing lines, minimum band and diagnostic kinematics (first appearance first).
+
+    Such channels get the same computation (their own data aside), so their lines are
+    searched together (:func:`_record_features`): the channels of one bearing, and those
+    of bearings with equal kinematics (B1 and B2 of one shaft and one design).
+    """
+    groups: list = []
+    for i, plan in enumerate(plans):
+        for g in groups:
+            head = plans[g.members[0]]
+            if (head.lines == plan.lines and head.min_band_hz == plan.min_band_hz
+                    and head.diagnostic == plan.diagnostic):
+                g.members.append(i)
+                break
+        else:
+            groups.append(_LineGroup([i]))
+    return groups
+
+
+def _grid(group: _LineGroup, plan: ChannelPlan, cfg: FeatureConfig, n: int, fs: float,
+          shaft_hz: float) -> _Grid:
+    """The :class:`_Grid` of ``group`` (lines of ``plan``) for records of ``n`` samples at ``fs`` Hz, cached."""
+    key = (n, fs, shaft_hz)
+    hit = group.grids.get(key)
+    if hit is None:
+        df = fs / n
+        lines = plan.lines
+        sidebands = None
+        if lines.mesh_hz is not None:
+            sidebands = sideband_plan(df, lines.mesh_hz, lines.hypotheses, k_max=cfg.sideband_orders,
+                                      tolerance_bins=cfg.tolerance_bins, tolerance_pct=cfg.tolerance_pct,
+                                      exclude_hz=lines.sideband_exclusions)
+        hit = group.grids[key] = _Grid(
+            *_line_arrays(lines.spectrum, df, cfg), *_line_arrays(lines.rate, df, cfg), sidebands,
+            np.asarray(cfg.order_band_edges) * shaft_hz, np.asarray(cfg.envelope_order_band_edges) * shaft_hz)
     return hit
 
 
@@ -395,15 +477,15 @@ def feature_names(channel_names, machine: dict, config: FeatureConfig | None = N
     return out
 
 
-def _halfwidths(lines, df: float, cfg: FeatureConfig) -> np.ndarray:
-    slip = np.array([abs(ln.slip_hz) for ln in lines], dtype=float)
-    return np.maximum(cfg.tolerance_bins * df, cfg.tolerance_pct / 100.0 * slip)
-
-
-def _line_values(spec: AmplitudeSpectrum, lines, cfg: FeatureConfig):
+def _line_arrays(lines, df: float, cfg: FeatureConfig):
+    """Frequencies (Hz, signed) and search half-widths (Hz) of ``lines`` on a grid of ``df`` Hz bins."""
     f = np.array([ln.frequency_hz for ln in lines], dtype=float)
-    m = measure_lines(spec, f, _halfwidths(lines, spec.bin_hz, cfg),
-                      floor_halfwidth_bins=cfg.floor_halfwidth_bins)
+    slip = np.array([abs(ln.slip_hz) for ln in lines], dtype=float)
+    return f, np.maximum(cfg.tolerance_bins * df, cfg.tolerance_pct / 100.0 * slip)
+
+
+def _line_values(spec: AmplitudeSpectrum, f: np.ndarray, hw: np.ndarray, cfg: FeatureConfig):
+    m = measure_lines(spec, f, hw, floor_halfwidth_bins=cfg.floor_halfwidth_bins)
     return m.amplitude, m.snr_db
 
 
@@ -412,7 +494,7 @@ def _channel_features(x: np.ndarray, fs: float, plan: ChannelPlan, cfg: FeatureC
     values = list(time_statistics(x).values())
 
     spec = amplitude_spectrum(x, fs)
-    amp, snr = _line_values(spec, plan.lines.spectrum, cfg)
+    amp, snr = _line_values(spec, *_line_arrays(plan.lines.spectrum, spec.bin_hz, cfg), cfg)
     values += np.column_stack([amp, snr]).ravel().tolist()
     if plan.lines.mesh_hz is not None:
         sb = sideband_indicators(spec, plan.lines.mesh_hz, plan.lines.hypotheses,
@@ -431,7 +513,7 @@ def _channel_features(x: np.ndarray, fs: float, plan: ChannelPlan, cfg: FeatureC
                            threshold_sigma=cfg.kurtogram_threshold_sigma)
     env = amplitude_spectrum(_envelope(sp, band), fs)
     values += [float(band[0]), float(band[1]), float(sk)]
-    amp, snr = _line_values(env, plan.lines.rate, cfg)
+    amp, snr = _line_values(env, *_line_arrays(plan.lines.rate, env.bin_hz, cfg), cfg)
     values += np.column_stack([amp, snr]).ravel().tolist()
     e = np.asarray(cfg.envelope_order_band_edges) * shaft_hz
     values += band_rms(env, e[:-1], e[1:]).tolist()
@@ -445,70 +527,110 @@ def _pairs(amp: np.ndarray, snr: np.ndarray) -> np.ndarray:
     return np.stack([amp, snr], axis=-1).reshape(amp.shape[0], -1)
 
 
-def _group_features(x: np.ndarray, fs: float, plan: ChannelPlan, cfg: FeatureConfig,
-                    shaft_hz: float) -> np.ndarray:
-    """:func:`_channel_features` of the C rows of ``x`` (channels sharing ``plan``'s lines), (C, columns).
+def _record_features(x: np.ndarray, fs: float, cfg: FeatureConfig, units: list) -> list:
+    """The feature rows of the C records ``x`` (C, N), as :func:`_channel_features` gives each alone.
 
-    Each row's values are those :func:`_channel_features` gives for it alone (tested bit
-    for bit): one spectrum, one pair of kurtogram/envelope spectra and one envelope per
-    channel, shared by every line, hypothesis and order band, all computed for the C
-    channels in one call each.
+    ``units`` are ``(plan, count, grid)``: the consecutive rows of one line group (a
+    plan of theirs and its :class:`_Grid`), in decreasing minimum band. What does not
+    depend on the lines is computed for all C rows in one call each (statistics, the Hann
+    spectrum, the kurtogram and envelope windowed spectra, every kurtogram level for
+    the rows that admit it, the envelope and its spectrum); the line searches, sidebands
+    and order bands once per unit. Returns one ``(count, columns)`` array per unit
+    (tested equal to the channel-by-channel path to 1e-12 of each feature family).
     """
-    lines = plan.lines
-    parts = [time_statistics_rows(x)]
-    spec = amplitude_spectrum(x, fs)
-    amp, snr = _line_values(spec, lines.spectrum, cfg)
-    parts.append(_pairs(amp, snr))
-    if lines.mesh_hz is not None:
-        sb = sideband_indicators(spec, lines.mesh_hz, lines.hypotheses,
-                                 k_max=cfg.sideband_orders, tolerance_bins=cfg.tolerance_bins,
-                                 tolerance_pct=cfg.tolerance_pct, exclude_hz=lines.sideband_exclusions)
-        if sb:
-            parts.append(np.column_stack([sb[h] for h in lines.hypotheses]))
-    e = np.asarray(cfg.order_band_edges) * shaft_hz
-    parts.append(band_rms(spec, e[:-1], e[1:]))
-
-    sp = _spectra(x, fs)
-    feng = lines.mesh_hz
-    c = x.shape[0]
-    fallback = None if feng is None else (feng - 0.5 * plan.min_band_hz, feng + 0.5 * plan.min_band_hz)
-    if cfg.envelope_band_hz is not None:
-        band, sk = choose_band(_row(sp, 0), band_hz=cfg.envelope_band_hz)
-        bands, sks = np.tile(band, (c, 1)), _band_sk(sp, band)
-    else:
-        bands, sks, any_band, any_sk = _kurtogram_rows(sp, cfg.kurtogram_max_bands, plan.min_band_hz,
-                                                       cfg.kurtogram_threshold_sigma)
-        none = np.isnan(bands[:, 0])
-        if none.any():
-            nyq = 0.5 * fs
-            fb = None if fallback is None else (max(0.0, float(fallback[0])), min(nyq, float(fallback[1])))
-            if fb is None or not fb[1] > fb[0]:
-                bands[none], sks[none] = any_band[none], any_sk[none]
-            else:
-                bands[none] = fb
-                sks[none] = _band_sk(_rows(sp, none), fb)
+    mean = x.mean(axis=1)
+    d = x - mean[:, None]
+    stats = _statistics_of_centred(x, mean, d)
+    spec = _spectrum_of_centred(d, fs)
+    sp = _spectra_of_centred(d, fs)
+    del d
+    slices, start = [], 0
+    for _, count, _ in units:
+        slices.append(slice(start, start + count))
+        start += count
+    bands, sks = _envelope_bands(sp, fs, cfg, units, slices)
     env = amplitude_spectrum(_envelope(sp, bands), fs)
-    parts.append(np.column_stack([bands, sks]))
-    amp, snr = _line_values(env, lines.rate, cfg)
-    parts.append(_pairs(amp, snr))
-    e = np.asarray(cfg.envelope_order_band_edges) * shaft_hz
-    parts.append(band_rms(env, e[:-1], e[1:]))
-    if plan.diagnostic is not None:
-        parts.append(diagnostic_features(x, fs, plan.diagnostic, spectra=sp))
-    return np.hstack([p.reshape(c, -1) for p in parts])
+    out = []
+    for (plan, _, grid), rows in zip(units, slices):
+        unit_spec, unit_env = spec.rows(rows), env.rows(rows)
+        amp, snr = _line_values(unit_spec, grid.spectrum_hz, grid.spectrum_halfwidth_hz, cfg)
+        parts = [stats[rows], _pairs(amp, snr)]
+        if grid.sidebands is not None:
+            parts.append(sideband_db(unit_spec, grid.sidebands))
+        e = grid.order_edges_hz
+        parts.append(band_rms(unit_spec, e[:-1], e[1:]))
+        parts.append(np.column_stack([bands[rows], sks[rows]]))
+        amp, snr = _line_values(unit_env, grid.rate_hz, grid.rate_halfwidth_hz, cfg)
+        parts.append(_pairs(amp, snr))
+        e = grid.envelope_order_edges_hz
+        parts.append(band_rms(unit_env, e[:-1], e[1:]))
+        if plan.diagnostic is not None:
+            parts.append(diagnostic_features(x[rows], fs, plan.diagnostic, spectra=sp.rows(rows)))
+        out.append(np.hstack([p.reshape(rows.stop - rows.start, -1) for p in parts]))
+    return out
 
 
-def _row(sp, i: int):
-    """Row ``i`` of 2-D envelope spectra as 1-D ones."""
-    from dataclasses import replace
+#: Most samples (rows x record length) per call of :func:`_record_features`: fewer calls share
+#: the per-call cost of the line searches and kurtogram levels, and up to about 12 records of
+#: 10^4 samples (2 MB per complex spectrum of the call) the arrays stay near the core's cache;
+#: with 20 rows the 1 s quick.toml runs took 15 % longer after a simulation, with 5 rows 30 %.
+_SAMPLES_PER_CALL = 120_000
 
-    return replace(sp, kurtogram=sp.kurtogram[i], envelope=sp.envelope[i])
+
+def _calls(found: list, most_rows: int) -> list:
+    """``found`` (line groups and their member rows, in order) packed into calls of at most ``most_rows`` rows.
+
+    A group larger than that is cut into pieces; consecutive pieces share a call while
+    they fit. Returns lists of ``(group, members)``.
+    """
+    calls, current, size = [], [], 0
+    for group, members in found:
+        for start in range(0, len(members), most_rows):
+            piece = members[start:start + most_rows]
+            if current and size + len(piece) > most_rows:
+                calls.append(current)
+                current, size = [], 0
+            current.append((group, piece))
+            size += len(piece)
+    if current:
+        calls.append(current)
+    return calls
 
 
-def _rows(sp, which):
-    from dataclasses import replace
+def _envelope_bands(sp, fs: float, cfg: FeatureConfig, units: list, slices: list):
+    """Envelope band (C, 2), Hz, and its SK (C,) of every row: :func:`choose_band` of each row alone.
 
-    return replace(sp, kurtogram=sp.kurtogram[which], envelope=sp.envelope[which])
+    The configured band, else the kurtogram's significant band (all rows at once, each
+    with its unit's minimum band), else the unit's fallback around the mesh frequency,
+    else the band of largest SK.
+    """
+    c = sp.envelope.shape[0]
+    if cfg.envelope_band_hz is not None:
+        band, _ = choose_band(sp.rows(0), band_hz=cfg.envelope_band_hz)
+        return np.tile(band, (c, 1)), _band_sk(sp, band)
+    nyq = 0.5 * fs
+    fallbacks = []
+    for plan, _, _ in units:
+        feng = plan.lines.mesh_hz
+        half = 0.5 * plan.min_band_hz
+        fb = None if feng is None else (max(0.0, feng - half), min(nyq, feng + half))
+        fallbacks.append(fb if fb is not None and fb[1] > fb[0] else None)
+    min_band = np.concatenate([np.full(count, plan.min_band_hz) for plan, count, _ in units])
+    bands, sks, any_band, any_sk = _kurtogram_rows(sp, cfg.kurtogram_max_bands, min_band,
+                                                   cfg.kurtogram_threshold_sigma,
+                                                   with_max=any(fb is None for fb in fallbacks))
+    for fb, rows in zip(fallbacks, slices):
+        none = np.isnan(bands[rows, 0])
+        if not none.any():
+            continue
+        unit_bands, unit_sks = bands[rows], sks[rows]            # views: filled in place
+        if fb is None:
+            unit_bands[none], unit_sks[none] = any_band[rows][none], any_sk[rows][none]
+        else:
+            unit_sp = sp.rows(rows)
+            unit_bands[none] = fb
+            unit_sks[none] = _band_sk(unit_sp if none.all() else unit_sp.rows(none), fb)
+    return bands, sks
 
 
 def extract_features(signals, config: FeatureConfig | None = None) -> dict:
@@ -542,32 +664,39 @@ def extract_features(signals, config: FeatureConfig | None = None) -> dict:
     cfg = config or FeatureConfig()
     machine = signals.machine
     fs = float(signals.fs_hz)
-    plans, plan_names = _cached_plan(list(signals.channels), machine, cfg)
+    plans, plan_names, line_groups = _cached_plan(list(signals.channels), machine, cfg)
     if cfg.envelope_band_hz is not None and not cfg.envelope_band_hz[0] < 0.5 * fs:
         raise InputError(f"FeatureConfig.envelope_band_hz={cfg.envelope_band_hz}: must start "
                          f"below the Nyquist frequency {0.5 * fs} Hz")
     shaft_hz = abs(float(machine["input_shaft_hz"]))
     data = []
     for plan in plans:
-        x = np.asarray(signals.channels[plan.channel], dtype=float)
+        x = np.asarray(signals.channels[plan.channel])
+        if x.dtype != np.float32:           # float32 (simulated runs) is widened with its group
+            x = np.asarray(x, dtype=float)
         if x.ndim != 1 or x.shape[0] < 64:
             raise InputError(f"channel {plan.channel!r}: need a 1-D signal of at least 64 "
                              f"samples, got shape {x.shape}")
         if not np.all(np.isfinite(x)):
             raise InputError(f"channel {plan.channel!r} holds non-finite values")
         data.append(x)
-    # channels of one bearing (one line set, one minimum band) and one length are computed
-    # together: every FFT, line search and kurtogram level is one call for the group
-    groups: dict = {}
-    for i, plan in enumerate(plans):
-        groups.setdefault((plan.bearing, plan.min_band_hz, data[i].shape[0], plan.diagnostic is not None),
-                          []).append(i)
+    # records of one length are computed together, in calls of at most _SAMPLES_PER_CALL
+    # samples: the rows of each line group consecutive, the groups in decreasing minimum band
+    # (so that the rows needing a kurtogram level are consecutive: one call per level)
+    by_length: dict = {}
+    for group in line_groups:
+        for i in group.members:
+            by_length.setdefault(data[i].shape[0], {}).setdefault(id(group), (group, []))[1].append(i)
     rows: list = [None] * len(plans)
-    for members in groups.values():
-        x = np.stack([data[i] for i in members])
-        values = _group_features(x, fs, plans[members[0]], cfg, shaft_hz)
-        for j, i in enumerate(members):
-            rows[i] = values[j]
+    for n, found in by_length.items():
+        found = sorted(found.values(), key=lambda gm: -plans[gm[1][0]].min_band_hz)
+        for call in _calls(found, max(1, _SAMPLES_PER_CALL // n)):
+            order = [i for _, members in call for i in members]
+            units = [(plans[members[0]], len(members), _grid(group, plans[members[0]], cfg, n, fs, shaft_hz))
+                     for group, members in call]
+            blocks = _record_features(np.array([data[i] for i in order], dtype=float), fs, cfg, units)
+            for i, values in zip(order, (row for block in blocks for row in block)):
+                rows[i] = values
     out: dict = {}
     for plan, names, values in zip(plans, plan_names, rows):
         if len(names) != len(values):   # guards the one-to-one naming

@@ -21,11 +21,9 @@ undefined and returned as NaN.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-__all__ = ["time_statistics", "time_statistics_rows", "STATISTICS"]
+__all__ = ["time_statistics", "time_statistics_rows", "shape_factors_rows", "STATISTICS"]
 
 #: Names of the statistics, in output order; ``True`` when they carry the signal's unit.
 STATISTICS = (
@@ -54,55 +52,73 @@ def time_statistics(x) -> dict:
         skewness, kurtosis`` dimensionless.
     """
     x = np.asarray(x, dtype=float)
-    n = x.shape[0]
-    if n == 0:
-        raise ValueError("cannot take statistics of an empty signal")
-    mean = float(x.mean())
-    d = x - mean
-    d2 = d * d
-    m2 = float(d2.sum()) / n
-    # numpy sums, not np.dot: BLAS would sum in a thread-count dependent order
-    m3 = float((d2 * d).sum()) / n
-    m4 = float((d2 * d2).sum()) / n
-    peak = float(np.abs(d).max())
-    rms = math.sqrt(m2)
-    if m2 > 0.0:
-        crest, skew, kurt = peak / rms, m3 / m2 ** 1.5, m4 / (m2 * m2)
-    else:
-        crest = skew = kurt = math.nan
-    return {
-        "mean": mean,
-        "rms": rms,
-        "peak": peak,
-        "peak_to_peak": float(x.max() - x.min()),
-        "crest_factor": crest,
-        "skewness": skew,
-        "kurtosis": kurt,
-    }
+    if x.ndim != 1 or x.shape[0] == 0:
+        raise ValueError(f"cannot take statistics of an empty or not 1-D signal (shape {x.shape})")
+    row = time_statistics_rows(x[None, :])[0]
+    return {name: float(v) for (name, _), v in zip(STATISTICS, row)}
 
 
-def time_statistics_rows(x) -> np.ndarray:
-    """The statistics of :func:`time_statistics` for every row of ``x`` (C, N), shape (C, 7).
+def _central_moments(d: np.ndarray):
+    """``(d**2, m_2, m_4)`` of the rows (last axis) of ``d``, the deviations from the row means.
 
-    Columns in the order of :data:`STATISTICS`; every value equals, bit for bit, what
-    :func:`time_statistics` gives for the row alone (the same numpy reductions along the
-    contiguous axis).
+    The moments are numpy sums along the last axis divided by N, so each row's values
+    are, bit for bit, those of the row alone.
     """
-    x = np.ascontiguousarray(x, dtype=float)
-    if x.ndim != 2 or x.shape[1] == 0:
-        raise ValueError(f"need a non-empty 2-D array (channels, samples), got shape {x.shape}")
-    n = x.shape[1]
-    mean = x.mean(axis=1)
-    d = x - mean[:, None]
+    n = d.shape[-1]
     d2 = d * d
-    m2 = d2.sum(axis=1) / n
+    return d2, d2.sum(axis=-1) / n, (d2 * d2).sum(axis=-1) / n
+
+
+def _statistics_of_centred(x: np.ndarray, mean: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """:func:`time_statistics_rows` of ``x`` (C, N) given its row means (C,) and ``d = x - mean``."""
+    n = x.shape[1]
+    d2, m2, m4 = _central_moments(d)
     m3 = (d2 * d).sum(axis=1) / n
-    m4 = (d2 * d2).sum(axis=1) / n
-    peak = np.abs(d).max(axis=1)
+    x_max, x_min = x.max(axis=1), x.min(axis=1)
+    # max |d|: x -> x - mean is monotone in floating point too, so the extreme deviations
+    # are those of the extreme samples (equal to np.abs(d).max(axis=1), bit for bit)
+    peak = np.maximum(x_max - mean, mean - x_min)
     rms = np.sqrt(m2)
     pos = m2 > 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         crest = np.where(pos, peak / rms, np.nan)
         skew = np.where(pos, m3 / m2 ** 1.5, np.nan)
         kurt = np.where(pos, m4 / (m2 * m2), np.nan)
-    return np.column_stack([mean, rms, peak, x.max(axis=1) - x.min(axis=1), crest, skew, kurt])
+    return np.column_stack([mean, rms, peak, x_max - x_min, crest, skew, kurt])
+
+
+def time_statistics_rows(x) -> np.ndarray:
+    """The statistics of :func:`time_statistics` for every row of ``x`` (C, N), shape (C, 7).
+
+    Columns in the order of :data:`STATISTICS` (:func:`time_statistics` is this function
+    on one row); each row's values are, bit for bit, those of the row alone (numpy
+    reductions along the contiguous axis; numpy sums, not np.dot: BLAS would sum in a
+    thread-count dependent order).
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    if x.ndim != 2 or x.shape[1] == 0:
+        raise ValueError(f"need a non-empty 2-D array (channels, samples), got shape {x.shape}")
+    mean = x.mean(axis=1)
+    return _statistics_of_centred(x, mean, x - mean[:, None])
+
+
+def shape_factors_rows(x):
+    """Kurtosis (Pearson), crest factor and impulse factor of the rows (last axis) of ``x``.
+
+    About the row mean ``d = x - mean``: ``m_4 / m_2**2``, ``max |d| / sqrt(m_2)`` and
+    ``max |d| / mean |d|``, dimensionless; NaN for a constant row. ``x`` may be a
+    strided view (the real part of a complex array, a slice of a spectrum).
+
+    Returns
+    -------
+    kurtosis, crest_factor, impulse_factor : ndarray
+        Shape ``x.shape[:-1]``.
+    """
+    d = x - x.mean(axis=-1)[..., None]
+    _, m2, m4 = _central_moments(d)
+    ad = np.abs(d)
+    peak = ad.max(axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pos = m2 > 0
+        return (np.where(pos, m4 / (m2 * m2), np.nan), np.where(pos, peak / np.sqrt(m2), np.nan),
+                np.where(pos, peak / ad.mean(axis=-1), np.nan))

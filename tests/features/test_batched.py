@@ -90,7 +90,10 @@ def test_analytic_signal_is_scipys_hilbert_of_the_band(n):
     band = np.array([[300.0, 5000.0], [2500.0, 3700.0]])     # the first reaches Nyquist
     got = env._envelope(sp, band)
     for i in range(2):
-        mask = env._band_mask(sp.envelope.shape[-1], sp.bin_hz, band[i])
+        f = np.arange(sp.envelope.shape[-1]) * sp.bin_hz
+        mask = (f >= band[i, 0]) & (f <= band[i, 1]) & (f > 0)
+        k0, k1 = env._band_bins(f.size, sp.bin_hz, band[i])
+        assert np.array_equal(np.flatnonzero(mask), np.arange(k0, k1))
         ref = np.abs(scipy.signal.hilbert(scipy.fft.irfft(np.where(mask, sp.envelope[i], 0.0), n)))
         np.testing.assert_allclose(got[i], ref, rtol=0, atol=1e-12 * ref.max())
         one = env._envelope(env._spectra(x[i], FS), tuple(band[i]))
@@ -139,3 +142,72 @@ def test_plan_cache_gives_fresh_results(machine):
     b = ex.extract_features(noise_run(machine, n=4096, seed=2))
     assert list(a) == list(b) and a != b
     assert ex.extract_features(run) == a
+
+
+def test_interp_rows_is_numpys_interp():
+    """band_rms' interpolation at the band edges is numpy.interp, bit for bit, row by row."""
+    from faultgen.features.spectra import _interp_rows, _interpolation
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        m = int(rng.integers(2, 300))
+        xp = (np.arange(m) - 0.5) * rng.uniform(0.1, 5.0)
+        fp = np.cumsum(rng.exponential(size=(3, m)) * 10.0 ** rng.uniform(-20, 5), axis=-1)
+        x = np.concatenate([rng.uniform(xp[0] - 3, xp[-1] + 3, 20), xp[rng.integers(0, m, 4)],
+                            [np.nan, np.inf, -np.inf, xp[0], xp[-1]]])
+        got = _interp_rows(_interpolation(x, xp), fp)
+        for row in range(3):
+            np.testing.assert_array_equal(got[row], np.interp(x, xp, fp[row]))
+        np.testing.assert_array_equal(_interp_rows(_interpolation(x[4], xp), fp), [np.interp(x[4], xp, r) for r in fp])
+
+
+@pytest.mark.parametrize("margin", [1e-3, 1e9])
+def test_kurtogram_screening_keeps_the_double_precision_choice(monkeypatch, margin):
+    """With the single-precision screening, or every row in double precision (margin 1e9): the same bits.
+
+    Rows: impulsive and not, with their own minimum bands, a silent one (untrusted: double
+    precision); thresholds set exactly at a level's largest SK (ties the screening must
+    leave to double precision).
+    """
+    x = np.vstack([_rows(c=5), np.zeros((1, 10_000))])
+    sp = env._spectra(x, FS)
+    min_band = np.array([300.0, 300.0, 100.0, 300.0, 900.0, 300.0])
+    ties = []
+    for i in range(5):
+        kg = env.fast_kurtogram(x[i], FS, max_bands=64, min_bandwidth_hz=min_band[i], threshold_sigma=-math.inf)
+        j = int(np.argmax([np.nanmax(s) for s in kg.spectral_kurtosis]))
+        ties.append(kg.max_kurtosis / kg.sigma[j])
+    monkeypatch.setattr(env, "SCREEN_MARGIN", margin)
+    for thr in [5.0, -math.inf, 1e9] + ties:
+        fresh = env._spectra(x, FS)
+        bands, sks, any_band, any_sk = env._kurtogram_rows(fresh, 64, min_band, thr)
+        for i in range(x.shape[0]):
+            kg = env.fast_kurtogram(x[i], FS, max_bands=64, min_bandwidth_hz=min_band[i], threshold_sigma=thr)
+            if kg.band_hz is None:
+                assert np.isnan(bands[i]).all() and np.isnan(sks[i])
+            else:
+                assert tuple(bands[i]) == kg.band_hz and sks[i] == kg.kurtosis
+            assert tuple(any_band[i]) == kg.max_band_hz
+            assert any_sk[i] == kg.max_kurtosis or (np.isnan(any_sk[i]) and np.isnan(kg.max_kurtosis))
+    assert sp.kurtogram_single.dtype == np.complex64
+
+
+def test_calls_pack_line_groups_in_order():
+    groups = [("a", [0, 1, 2]), ("b", [3, 4, 5, 6, 7]), ("c", [8])]
+    calls = ex._calls(groups, 4)
+    assert [[(g, list(m)) for g, m in call] for call in calls] == [
+        [("a", [0, 1, 2])], [("b", [3, 4, 5, 6])], [("b", [7]), ("c", [8])]]
+    assert ex._calls(groups, 100) == [groups]
+
+
+def test_amplitude_is_the_rows_and_the_bins_of_the_power():
+    x = _rows(n=1001, c=3)
+    spec = amplitude_spectrum(x, FS)
+    power = scipy.signal.periodogram(x, FS, window="hann", detrend="constant", scaling="spectrum")[1]
+    np.testing.assert_allclose(spec.power, power, rtol=1e-12, atol=1e-12 * power.max())
+    expect = np.sqrt(2.0 * spec.power)
+    expect[:, 0] = np.sqrt(spec.power[:, 0])                 # odd N: no Nyquist bin
+    np.testing.assert_array_equal(spec.amplitude, expect)
+    np.testing.assert_array_equal(spec.rows(slice(1, 3)).amplitude, expect[1:3])
+    even = amplitude_spectrum(x[:, :1000], FS)
+    assert even.amplitude[0, -1] == np.sqrt(even.power[0, -1])
