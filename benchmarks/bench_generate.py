@@ -189,6 +189,7 @@ def main(argv=None, quick: bool = False) -> dict:
     row("  start, scheduling, idle, merge", "start_idle_consolidate_share", ".1%",
         "(imports, worker start, System build, consolidation)")
     row("steady state outside the kernel", "steady_outside_kernel_share", ".1%", "(in the chunks only)")
+    row("consolidation [s]", "consolidate_time_s", ".2f", "(the final merge, in the generating process)")
     for r in (one, many):
         r["dataset_mib"] = r["dataset_bytes"] / 2 ** 20
     print(f"{'dataset on disk [MiB]':{w}} {b1.get('dataset_mib', float('nan')):10.0f} {one['dataset_mib']:10.0f} "

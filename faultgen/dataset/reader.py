@@ -22,32 +22,33 @@ __all__ = ["Dataset", "load_dataset", "inspect_dataset", "consolidate"]
 
 # --------------------------------------------------------------------------- consolidation
 def _counts(scen) -> dict:
-    import pyarrow.compute as pc
+    """The counts of dataset.json: per label of every scenario, of the finished ones, of the failed and
+    sub-stepped ones (plain Python over the columns: pyarrow.compute would import pandas)."""
+    cols = {c: scen.column(c).to_pylist() for c in ("status", "fault_type", "fault_bearing", "fault_order",
+                                                     "input_speed_hz", "snr_db")}
+    ok = [s == "ok" for s in cols["status"]]
 
     def tally(col, where=None):
-        arr = scen.column(col)
-        if where is not None:
-            arr = pc.filter(arr, where)
-        vals = arr.to_pylist()
+        vals = cols[col] if where is None else [v for v, keep in zip(cols[col], where) if keep]
         return {str(k): v for k, v in sorted(Counter(vals).items(), key=lambda kv: (str(type(kv[0])), kv[0]))}
 
-    ok = pc.equal(scen.column("status"), "ok")
+    n_ok = sum(ok)
+    speeds = set(cols["input_speed_hz"])
+    retried = scen.column("retried_steps").to_pylist() if "retried_steps" in scen.column_names else None
     return {
         "scenarios": scen.num_rows,
-        "ok": int(pc.sum(ok).as_py() or 0),
-        "failed": scen.num_rows - int(pc.sum(ok).as_py() or 0),
+        "ok": n_ok,
+        "failed": scen.num_rows - n_ok,
         "fault_type": tally("fault_type"),
         "fault_type_ok": tally("fault_type", ok),
         "fault_bearing": tally("fault_bearing"),
         "fault_order": tally("fault_order"),
-        "input_speed_hz": tally("input_speed_hz") if len(set(scen.column("input_speed_hz").to_pylist())) <= 50
-        else {"distinct": len(set(scen.column("input_speed_hz").to_pylist()))},
+        "input_speed_hz": tally("input_speed_hz") if len(speeds) <= 50 else {"distinct": len(speeds)},
         "snr_db": tally("snr_db"),
         # failures and sub-stepped integrations by fault type: if they correlate with a label the
         # data set is biased (the label's hard cases missing, or integrated differently)
-        "failed_by_fault_type": tally("fault_type", pc.invert(ok)),
-        "retried_by_fault_type": tally("fault_type", pc.greater(scen.column("retried_steps"), 0))
-        if "retried_steps" in scen.column_names else {},
+        "failed_by_fault_type": tally("fault_type", [not o for o in ok]),
+        "retried_by_fault_type": tally("fault_type", [(r or 0) > 0 for r in retried]) if retried is not None else {},
     }
 
 
@@ -57,9 +58,12 @@ def _uniform(values):
 
 
 def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_keys, generation: dict,
-                channels) -> dict:
+                channels, systems: int | None = None, feature_config: dict | None = None) -> dict:
     """Merge the chunk parts into the final files (idempotent; dataset.json last).
 
+    ``systems``: the number of distinct Systems of ``pairs`` when the caller knows it (else counted
+    from the recipes' fingerprints); ``feature_config``: the workers' feature configuration, if
+    any chunk ran (else this process's, :func:`faultgen.dataset.runner.feature_config_doc`).
     Returns the dataset description (the content of ``dataset.json``).
     """
     import pyarrow as pa
@@ -76,20 +80,20 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
     if missing:
         raise RuntimeError(f"consolidate: chunks {missing[:5]} of {dd.root} are not written")
     scen = w.read_tables(dd.chunk_scenarios(k) for k in range(len(chunks)))
-    ids = scen.column("scenario_id").to_numpy()
+    ids = w.to_numpy(scen.column("scenario_id"))
     if len(ids) != n or not np.array_equal(ids, np.arange(n)):
         raise RuntimeError(f"consolidate: {dd.root} holds {len(ids)} scenario rows for {n} scenarios")
-    ok_ids = scen.filter(pa.compute.equal(scen.column("status"), "ok")).column("scenario_id").to_numpy()
+    ok_ids = ids[np.array([s == "ok" for s in scen.column("status").to_pylist()], dtype=bool)]
     feat_paths = [p for p in (dd.chunk_features(k) for k in range(len(chunks))) if p.exists()]
     # streamed part by part (memory of one chunk, whatever the number of scenarios) when the
     # parts line up; else concatenated and sorted in memory
     streamed = w.write_features_parquet(feat_paths, dd.root / "features.parquet", ok_ids) \
         if feat_paths else False
-    feats = None if streamed else w.read_tables(feat_paths)
+    feats = None if streamed else w.read_features_parts(feat_paths)
     if feats is None and not streamed:
         feats = pa.Table.from_arrays([pa.array([], pa.int64())] + [pa.array([], f.type) for f in w.label_schema()],
                                      schema=pa.schema([pa.field("scenario_id", pa.int64())] + w.label_schema()))
-    if feats is not None and not np.array_equal(feats.column("scenario_id").to_numpy(), ok_ids):
+    if feats is not None and not np.array_equal(w.to_numpy(feats.column("scenario_id")), ok_ids):
         raise RuntimeError("consolidate: the features rows do not match the finished scenarios")
     output = recipe.section("output")
     dd.remove_stale_signals(range(len(chunks)) if output["signals"] else ())
@@ -130,7 +134,7 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
         "band_limit_hz": _uniform(band_limit_hz(r) for r in recipes),
         "teeth": _uniform(tuple(next(iter(r.section("meshes").values()))["teeth"]) if r.section("meshes")
                           else None for r in recipes),
-        "systems": len({r.system_fingerprint() for r in recipes}),
+        "systems": systems if systems is not None else len({r.system_fingerprint() for r in recipes}),
         "channels": w.channel_units(stored),
         "output": {"signals": bool(output["signals"]), "channels_selection": output["channels"],
                    "sample_type": output["sample_type"] if output["signals"] else None,
@@ -139,7 +143,7 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
         "label_columns": list(w.LABEL_COLUMNS),
         "parameter_columns": [param_column(k) for k in param_keys],
         "n_features": len(feature_names),
-        "feature_config": feature_config_doc(),
+        "feature_config": feature_config if feature_config is not None else feature_config_doc(),
         "counts": _counts(scen),
         "signals": {"parts": len(signal_parts), "rows": n_signal_rows},
         "chunks": len(chunks),

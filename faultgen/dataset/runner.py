@@ -82,7 +82,8 @@ def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, 
     dict
         ``chunk``, ``status`` (list of ``(scenario_id, "ok" | "failed", error, retried steps)``),
         ``features`` (Arrow IPC bytes) and ``signals`` (Parquet bytes), None
-        when no scenario finished; ``channels`` (names); ``timing`` (seconds of
+        when no scenario finished; ``channels`` (names); ``feature_config`` (the
+        :func:`feature_config_doc` of the worker); ``timing`` (seconds of
         the chunk: wall, integrator, whole ``simulate`` calls (System build
         included), feature extraction).
     """
@@ -96,11 +97,22 @@ def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, 
     return _run_chunk(base, chunk_index, items)  # pragma: no cover
 
 
+#: what a run imports (faultgen.simulation imports them on first use): imported before a chunk's
+#: clock starts, as part of the worker's start
+_RUN_MODULES = ("faultgen.model.kinematics", "faultgen.model.system", "faultgen.model.accelerometer",
+                "faultgen.model.faults", "faultgen.model.transfer_path", "faultgen.solver.modal",
+                "faultgen.solver.newmark", "scipy.ndimage", "scipy.signal")
+
+
 def _run_chunk(base, chunk_index, items) -> dict:
+    from importlib import import_module
+
     from ..model.system import build_system
     from ..recipe import recipe_from_dict
     from ..simulation import scenario_labels, simulate, simulated_channels
 
+    for name in _RUN_MODULES:
+        import_module(name)
     t0 = time.perf_counter()
     base_recipe = recipe_from_dict(base)
     output = base_recipe.section("output")
@@ -138,12 +150,13 @@ def _run_chunk(base, chunk_index, items) -> dict:
     tw = time.perf_counter()
     features_bytes = signals_bytes = None
     if ok_ids:
-        features_bytes = w.table_to_ipc_bytes(w.features_table(ok_ids, labels, feats))
+        features_bytes = w.table_to_ipc_bytes(w.features_part(ok_ids, labels, feats))
         if store:
             signals_bytes = w.table_to_parquet_bytes(
                 w.signals_table(ok_ids, labels, fs, channels, stored, output["sample_type"]), "signals")
     return {"chunk": chunk_index, "status": status, "features": features_bytes, "signals": signals_bytes,
             "channels": stored if store else [], "simulated_channels": names, "pid": os.getpid(),
+            "feature_config": feature_config_doc(),
             "timing": {"wall_s": time.perf_counter() - t0, "integrator_s": integ, "simulate_s": sim_time,
                        "features_s": feat_time, "encode_s": time.perf_counter() - tw,
                        "scenarios": len(items), "peak_rss_bytes": _peak_rss_bytes()}}
@@ -176,10 +189,12 @@ def _bytes_per_scenario(recipe) -> int:
     return width * n * len(w.stored_channels(recipe["output.channels"], simulated_channels(recipe))) + features
 
 
-def chunk_plan(pairs, chunk_size: int | None = None) -> tuple[list[list[int]], int]:
+def chunk_plan(pairs, chunk_size: int | None = None, fingerprints: list[str] | None = None
+               ) -> tuple[list[list[int]], int]:
     """Group scenarios by System, cut the groups into chunks.
 
-    Returns ``(chunks, chunk_size)``: lists of scenario ids, groups in the
+    ``fingerprints``: the :meth:`Recipe.system_fingerprint` of every pair's recipe, if the
+    caller has them. Returns ``(chunks, chunk_size)``: lists of scenario ids, groups in the
     order of their first scenario, ids ascending within a chunk.
     """
     n = len(pairs)
@@ -189,9 +204,11 @@ def chunk_plan(pairs, chunk_size: int | None = None) -> tuple[list[list[int]], i
         chunk_size = max(1, min(chunk_size, MAX_CHUNK_BYTES // max(1, largest)))
     if not isinstance(chunk_size, int) or chunk_size < 1:
         raise InputError(f"generate: chunk_size = {chunk_size!r}: allowed an integer >= 1")
+    if fingerprints is None:
+        fingerprints = [r.system_fingerprint() for _, r in pairs]
     groups: dict[str, list[int]] = {}
-    for s, r in pairs:
-        groups.setdefault(r.system_fingerprint(), []).append(s.scenario_id)
+    for (s, _), fp in zip(pairs, fingerprints):
+        groups.setdefault(fp, []).append(s.scenario_id)
     chunks = []
     for ids in groups.values():
         for i in range(0, len(ids), chunk_size):
@@ -240,16 +257,109 @@ def _import_distributed():
     return distributed
 
 
-def _run_local(tasks: list[tuple], jobs: int) -> Iterable[dict]:
+#: the thread limits of a worker's libraries, as joblib sets them for its loky workers (cores / workers
+#: each, unless the variable is set here), and the idle time after which a worker exits, s (joblib's)
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
+                "VECLIB_MAXIMUM_THREADS", "NUMBA_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+_IDLE_WORKER_TIMEOUT_S = 300
+
+
+def _init_worker() -> None:
+    """A loky worker's start: the imports of a run (a second or two), while the parent still plans."""
+    from importlib import import_module
+
+    for name in _RUN_MODULES:
+        import_module(name)
+
+
+#: this process's pool of loky workers and its size, kept for the next run (None: none yet)
+_WORKERS: list = [None, 0]
+
+
+def _start_workers(jobs: int):
+    """A loky executor of ``jobs`` worker processes, spawned now (each imports what a run needs as
+    it starts, :func:`_init_worker`). Kept for the next run with as many workers (as joblib keeps
+    its pool; an idle worker exits after :data:`_IDLE_WORKER_TIMEOUT_S` and is respawned when
+    needed). The runner's own pool, not loky's shared reusable executor, which joblib's own calls
+    (``joblib.Parallel``) expect to be theirs."""
+    from joblib import cpu_count
+    from joblib.externals.loky import ProcessPoolExecutor
+
+    executor, size = _WORKERS
+    if executor is not None and size == jobs:
+        try:
+            executor.submit(int)
+            return executor
+        except Exception:  # noqa: BLE001 - broken (a worker died) or shut down: a new pool
+            pass
+    if executor is not None:
+        executor.shutdown(wait=False, kill_workers=True)
+    threads = str(max(1, cpu_count() // jobs))
+    env = {var: os.environ.get(var, threads) for var in _THREAD_VARS}
+    executor = ProcessPoolExecutor(max_workers=jobs, timeout=_IDLE_WORKER_TIMEOUT_S, env=env,
+                                   initializer=_init_worker)
+    _WORKERS[:] = [executor, jobs]
+    executor.submit(int)   # the processes start with the first task
+    return executor
+
+
+def _stop_workers(executor) -> None:
+    """Kill the pool's workers (after an error or an interruption, as joblib does) and forget the pool."""
+    executor.shutdown(wait=False, kill_workers=True)
+    if _WORKERS[0] is executor:
+        _WORKERS[:] = [None, 0]
+
+
+def _early_workers(recipe, jobs: int, backend: str, chunk_size):
+    """The workers started before the plan is made (it takes a second for a few hundred scenarios,
+    and the workers' imports as long) when the run will need them: loky, several jobs and, by the
+    recipe's scenario count, more than one chunk. None otherwise (:func:`_run_local` starts them)."""
+    if backend != "loky" or jobs < 2:
+        return None
+    try:
+        method, n = recipe["sampling.method"], int(recipe["sampling.scenarios"])
+    except (InputError, KeyError, TypeError, ValueError):   # the plan reports what is wrong
+        return None
+    size = chunk_size if isinstance(chunk_size, int) and chunk_size >= 1 else \
+        min(DEFAULT_MAX_CHUNK, max(DEFAULT_MIN_CHUNK, math.ceil(n / TARGET_CHUNKS)))
+    n_chunks = math.ceil(n / size)     # at least (more for several Systems or long signals: chunk_plan)
+    if method == "grid" or n_chunks < 2:
+        return None
+    return _start_workers(min(jobs, n_chunks))
+
+
+def _run_local(tasks: list[tuple], jobs: int, executor=None) -> Iterable[dict]:
+    """The chunks' results as they finish: in this process (one job or one chunk), else on loky
+    workers (``executor``, or started now), at most ``2 jobs`` chunks handed out at a time (the
+    memory of a few chunks). An exception, or closing the generator, stops the workers (as joblib
+    does)."""
     if jobs == 1 or len(tasks) <= 1:
         for t in tasks:
             yield run_chunk(*t)
         return
-    from joblib import Parallel, delayed
+    from concurrent.futures import FIRST_COMPLETED, wait
 
-    parallel = Parallel(n_jobs=min(jobs, len(tasks)), backend="loky", return_as="generator_unordered",
-                        batch_size=1, pre_dispatch="2*n_jobs")
-    yield from parallel(delayed(run_chunk)(*t) for t in tasks)
+    executor = executor or _start_workers(min(jobs, len(tasks)))
+    pending = iter(tasks)
+    running = set()
+    for t in pending:
+        running.add(executor.submit(run_chunk, *t))
+        if len(running) >= 2 * jobs:
+            break
+    try:
+        while running:
+            done, running = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                result = future.result()
+                nxt = next(pending, None)
+                if nxt is not None:
+                    running.add(executor.submit(run_chunk, *nxt))
+                yield result
+    except BaseException:
+        for future in running:
+            future.cancel()
+        _stop_workers(executor)
+        raise
 
 
 def _run_dask(tasks: list[tuple], jobs: int, scheduler, plan_hash: str) -> Iterable[dict]:
@@ -368,27 +478,36 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
         _import_distributed()
     elif scheduler is not None:
         raise InputError("generate: --scheduler is for --backend dask")
-    base, pairs = plan_scenarios(recipe)
-    scenarios = [s for s, _ in pairs]
-    from ..simulation import simulated_channels
+    # loky workers started before the plan is made, so that they import while this process plans
+    executor = _early_workers(recipe, jobs, backend, chunk_size)
+    try:
+        base, pairs = plan_scenarios(recipe)
+        scenarios = [s for s, _ in pairs]
+        from ..simulation import simulated_channels
 
-    w.stored_channels(recipe["output.channels"], simulated_channels(recipe))  # a pattern matching nothing: refused now
-    dd = w.DatasetDir(out)
-    old_plan = dd.read_plan() if resume else None
-    if old_plan is not None and chunk_size is None:
-        chunk_size = old_plan.get("chunk_size")
-    chunks, chunk_size = chunk_plan(pairs, chunk_size)
-    plan_doc = {
-        "schema_version": w.DATASET_SCHEMA_VERSION,
-        "recipe_fingerprint": recipe.fingerprint(),
-        "plan_hash": _plan_hash(scenarios, chunks),
-        "scenarios": len(scenarios),
-        "chunk_size": chunk_size,
-        "chunks": chunks,
-        "recipe": recipe.to_dict(),
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    }
-    state = dd.check_target(plan_doc, resume)
+        # a pattern matching nothing: refused now
+        w.stored_channels(recipe["output.channels"], simulated_channels(recipe))
+        dd = w.DatasetDir(out)
+        old_plan = dd.read_plan() if resume else None
+        if old_plan is not None and chunk_size is None:
+            chunk_size = old_plan.get("chunk_size")
+        fingerprints = [r.system_fingerprint() for _, r in pairs]
+        chunks, chunk_size = chunk_plan(pairs, chunk_size, fingerprints)
+        plan_doc = {
+            "schema_version": w.DATASET_SCHEMA_VERSION,
+            "recipe_fingerprint": recipe.fingerprint(),
+            "plan_hash": _plan_hash(scenarios, chunks),
+            "scenarios": len(scenarios),
+            "chunk_size": chunk_size,
+            "chunks": chunks,
+            "recipe": recipe.to_dict(),
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        }
+        state = dd.check_target(plan_doc, resume)
+    except BaseException:   # refused (nothing written): the early workers are not needed
+        if executor is not None:
+            _stop_workers(executor)
+        raise
     if state == "complete":
         info = dd.read_info()
         counts = info["counts"]
@@ -417,11 +536,12 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
     bar = _progress(len(scenarios), n_done, quiet)
     timing = Counter()
     channels = None
+    feature_config = None  # the workers' (the parent need not import faultgen.features)
     computed = 0
     worker_rss = 0
     try:
         results = _run_dask(tasks, jobs, scheduler, plan_doc["plan_hash"]) if backend == "dask" \
-            else _run_local(tasks, jobs)
+            else _run_local(tasks, jobs, executor)
         for res in results:
             k = res["chunk"]
             rows = []
@@ -435,6 +555,7 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
                 timing[key] += res["timing"].get(key, 0.0)
             worker_rss = max(worker_rss, res["timing"].get("peak_rss_bytes", 0))
             channels = res["channels"]
+            feature_config = feature_config or res.get("feature_config")
             computed += len(res["status"])
             if bar is not None:
                 bar.update(len(res["status"]))
@@ -448,7 +569,8 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
                   "encode_time_s": timing["encode_s"]}
     from .reader import consolidate
 
-    info = consolidate(dd, plan_doc, recipe, base, pairs, param_keys, generation, channels)
+    info = consolidate(dd, plan_doc, recipe, base, pairs, param_keys, generation, channels,
+                       systems=len(set(fingerprints)), feature_config=feature_config)
     wall = time.perf_counter() - t_start
     counts = info["counts"]
     workers = "in this process" if backend == "loky" and (jobs == 1 or len(tasks) <= 1) else \

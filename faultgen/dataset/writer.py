@@ -23,7 +23,8 @@ Layout of a dataset directory ``DIR`` (README.md, "Datasets"):
     presence marks a complete dataset.
 
 While a run is going on, ``DIR/_parts/`` holds the plan (``plan.json``) and one
-scenarios and one features part (Arrow IPC files) per finished chunk; the signals part of chunk
+scenarios and one features part (Arrow IPC files; a features part holds the chunk's feature
+values as one matrix column, :func:`features_part`) per finished chunk; the signals part of chunk
 ``k`` is written straight to ``DIR/signals/part-k.parquet``. Every file is
 written under a hidden temporary name (``.name.XXXX.tmp``) and renamed when
 complete, and a chunk's scenarios part is renamed last: a chunk is done if and
@@ -47,7 +48,7 @@ import numpy as np
 from ..errors import InputError
 from ..storage import atomic_write_bytes, atomic_write_text, dumps, is_temporary, json_restore
 
-__all__ = ["LABEL_COLUMNS", "DatasetDir", "label_schema", "features_table", "signals_table",
+__all__ = ["LABEL_COLUMNS", "DatasetDir", "label_schema", "features_table", "features_part", "signals_table",
            "table_to_parquet_bytes", "table_to_ipc_bytes", "scenarios_table", "atomic_write_bytes",
            "DIAGNOSTIC_QUANTITIES", "SAMPLE_TYPES", "stored_channels", "encode_channel", "decode_channel",
            "quantisation_bound"]
@@ -73,6 +74,79 @@ def _pa():
     return pa
 
 
+# --------------------------------------------------------------------------- Arrow arrays without pandas
+# ``pyarrow.array`` imports pandas on its first call whatever it is given (0.4-1.4 s, in every worker
+# process and in the parent); these tables need nothing of pandas, so their arrays are built from buffers.
+_NUMPY_OF_ARROW = {"int64": np.int64, "int32": np.int32, "int16": np.int16, "double": np.float64,
+                   "float": np.float32, "halffloat": np.float16}
+
+
+def _from_numpy(a: np.ndarray, typ=None):
+    """A 1-D numeric numpy array as an Arrow array of ``typ`` (default its own type), no nulls; it
+    shares ``a``'s memory when ``a`` is contiguous and of that type already."""
+    pa = _pa()
+    typ = pa.from_numpy_dtype(a.dtype) if typ is None else typ
+    a = np.ascontiguousarray(a, dtype=_NUMPY_OF_ARROW[str(typ)])
+    return pa.Array.from_buffers(typ, len(a), [None, pa.py_buffer(a)], null_count=0)
+
+
+def to_numpy(arr) -> np.ndarray:
+    """``arr.to_numpy()`` of a numeric Arrow array or chunked array (a copy), without pandas for one
+    without nulls (``Array.to_numpy`` imports pandas; a null gives the pyarrow conversion)."""
+    pa = _pa()
+    if isinstance(arr, pa.ChunkedArray):
+        parts = [to_numpy(c) for c in arr.chunks]
+        return np.concatenate(parts) if parts else np.zeros(0, _NUMPY_OF_ARROW.get(str(arr.type), np.float64))
+    name = str(arr.type)
+    if arr.null_count or name not in _NUMPY_OF_ARROW:
+        return np.array(arr.to_numpy(zero_copy_only=False))
+    dtype = np.dtype(_NUMPY_OF_ARROW[name])
+    if len(arr) == 0:
+        return np.zeros(0, dtype)
+    return np.frombuffer(arr.buffers()[1], dtype=dtype, count=len(arr), offset=arr.offset * dtype.itemsize).copy()
+
+
+def _validity(values: list):
+    """``(bitmap buffer or None, null count)`` of a list whose ``None`` items are nulls."""
+    pa = _pa()
+    valid = np.fromiter((v is not None for v in values), bool, count=len(values))
+    nulls = len(values) - int(valid.sum())
+    return (pa.py_buffer(np.packbits(valid, bitorder="little")) if nulls else None), nulls
+
+
+def _to_arrow(values, typ):
+    """``pyarrow.array(values, type=typ)`` for the types of these tables (int64, float64, bool, string
+    and lists of int64 or float64), ``None`` a null, without pandas."""
+    pa = _pa()
+    values = list(values)
+    n = len(values)
+    validity, nulls = _validity(values)
+    if pa.types.is_string(typ):
+        data = [b"" if v is None else str(v).encode("utf-8") for v in values]
+        offsets = np.zeros(n + 1, np.int64)
+        np.cumsum([len(d) for d in data], out=offsets[1:])
+        if offsets[-1] >= 2 ** 31:     # pragma: no cover - labels and errors are short
+            return pa.array(values, type=typ)
+        return pa.Array.from_buffers(typ, n, [validity, pa.py_buffer(offsets.astype(np.int32)),
+                                              pa.py_buffer(b"".join(data))], null_count=nulls)
+    if pa.types.is_boolean(typ):
+        bits = np.packbits(np.fromiter((bool(v) for v in values), bool, count=n), bitorder="little")
+        return pa.Array.from_buffers(typ, n, [validity, pa.py_buffer(bits)], null_count=nulls)
+    if pa.types.is_list(typ):
+        lengths = [0 if v is None else len(v) for v in values]
+        offsets = np.zeros(n + 1, np.int32)
+        np.cumsum(lengths, out=offsets[1:])
+        child = _to_arrow([x for v in values if v is not None for x in v], typ.value_type)
+        return pa.Array.from_buffers(typ, n, [validity, pa.py_buffer(offsets)], null_count=nulls, children=[child])
+    if str(typ) not in _NUMPY_OF_ARROW:  # pragma: no cover - not used by these tables
+        return pa.array(values, type=typ)
+    dtype = _NUMPY_OF_ARROW[str(typ)]
+    if dtype is np.int64 and any(isinstance(v, float) for v in values):
+        return pa.array(values, type=typ)    # pyarrow's checks (a float that is not a whole number)
+    data = np.array([0 if v is None else v for v in values], dtype=dtype)
+    return pa.Array.from_buffers(typ, n, [validity, pa.py_buffer(data)], null_count=nulls)
+
+
 def label_schema():
     pa = _pa()
     return [pa.field("fault_type", pa.string()), pa.field("fault_bearing", pa.string()),
@@ -84,8 +158,7 @@ def label_schema():
 
 
 def _label_arrays(labels: list[Mapping]) -> list:
-    pa = _pa()
-    return [pa.array([row[f.name] for row in labels], type=f.type) for f in label_schema()]
+    return [_to_arrow([row[f.name] for row in labels], f.type) for f in label_schema()]
 
 
 # --------------------------------------------------------------------------- what is stored
@@ -201,23 +274,111 @@ def decode_channel(codes, offset: float = 0.0, scale: float = 1.0) -> np.ndarray
 
 
 # --------------------------------------------------------------------------- tables
-def features_table(ids: list[int], labels: list[Mapping], features: list[Mapping[str, float]]):
-    """``scenario_id``, labels, then the features (the union of the rows' names, first-seen order)."""
-    pa = _pa()
+def _feature_matrix(features: list[Mapping[str, float]]) -> tuple[list[str], np.ndarray]:
+    """``(names, values)``: the union of the rows' feature names (first-seen order) and the values,
+    ``(len(names), rows)`` float64, C order (one contiguous row per feature), NaN where a row has none."""
     first = list(features[0]) if features else []
     if all(list(row) == first for row in features):  # the usual case: one column set for the chunk
         names = first
-        matrix = np.array([np.fromiter(row.values(), np.float64, count=len(names)) for row in features])
-    else:
-        names = list(dict.fromkeys(k for row in features for k in row))
-        matrix = np.array([[row.get(name, np.nan) for name in names] for row in features], dtype=np.float64)
-    matrix = np.asfortranarray(matrix.reshape(len(features), len(names)))
-    arrays = [pa.array(ids, type=pa.int64())] + _label_arrays(labels)
-    fields = [pa.field("scenario_id", pa.int64())] + label_schema()
-    for j, name in enumerate(names):
-        arrays.append(pa.array(matrix[:, j]))
-        fields.append(pa.field(name, pa.float64()))
+        values = np.empty((len(names), len(features)))
+        for i, row in enumerate(features):
+            values[:, i] = np.fromiter(row.values(), np.float64, count=len(names))
+        return names, values
+    names = list(dict.fromkeys(k for row in features for k in row))
+    values = np.array([[row.get(name, np.nan) for row in features] for name in names], dtype=np.float64)
+    return names, values.reshape(len(names), len(features))
+
+
+def _columns_of(values: np.ndarray) -> list:
+    """One Arrow float64 array per row of ``values`` (features, rows): slices of a single buffer."""
+    pa = _pa()
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    n_feat, n = values.shape
+    whole = pa.Array.from_buffers(pa.float64(), values.size, [None, pa.py_buffer(values)], null_count=0)
+    return [whole.slice(j * n, n) for j in range(n_feat)]
+
+
+def _head_arrays(ids, labels) -> tuple[list, list]:
+    pa = _pa()
+    return ([_from_numpy(np.asarray(ids, dtype=np.int64), pa.int64())] + _label_arrays(labels),
+            [pa.field("scenario_id", pa.int64())] + label_schema())
+
+
+def features_table(ids: list[int], labels: list[Mapping], features: list[Mapping[str, float]]):
+    """``scenario_id``, labels, then the features (the union of the rows' names, first-seen order)."""
+    pa = _pa()
+    names, values = _feature_matrix(features)
+    arrays, fields = _head_arrays(ids, labels)
+    arrays += _columns_of(values)
+    fields += [pa.field(name, pa.float64()) for name in names]
     return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
+
+
+#: the matrix column of a features part and the schema metadata key of its feature names
+FEATURE_MATRIX = "__features__"
+FEATURE_NAMES_KEY = b"faultgen.feature_names"
+
+
+def features_part(ids: list[int], labels: list[Mapping], features: list[Mapping[str, float]]):
+    """The features of a chunk as its part holds them: ``scenario_id``, labels and one column
+    :data:`FEATURE_MATRIX` of ``fixed_size_list<double>[n]``, a row's n feature values, the names in
+    the schema metadata (``faultgen.feature_names``, JSON).
+
+    :func:`features_table` is the same content with a column per feature. A part of thousands of
+    columns costs thousands of Arrow objects to write, open and read, and its schema alone is
+    ~100 KiB to parse; the matrix is one buffer (:func:`read_features_part`).
+    """
+    pa = _pa()
+    names, values = _feature_matrix(features)
+    arrays, fields = _head_arrays(ids, labels)
+    flat = _from_numpy(np.ascontiguousarray(values.T).ravel(), pa.float64())
+    arrays.append(pa.FixedSizeListArray.from_arrays(flat, len(names)))
+    fields.append(pa.field(FEATURE_MATRIX, pa.list_(pa.float64(), len(names))))
+    schema = pa.schema(fields, metadata={FEATURE_NAMES_KEY: json.dumps(names).encode()})
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def read_features_part(path):
+    """``(head, names, values)`` of a features part: the ``scenario_id`` and label table, the feature
+    names and the values ``(rows, len(names))`` float64 (NaN for a missing value). Reads the parts of
+    :func:`features_part` and the column-per-feature parts of earlier versions (a resumed run)."""
+    import pyarrow.ipc as ipc
+
+    pa = _pa()
+    with pa.OSFile(str(path), "rb") as f:        # read, not mapped: freed with the table
+        table = ipc.open_file(f).read_all()
+    n_head = 1 + len(LABEL_COLUMNS)
+    head = table.select(list(range(n_head))).replace_schema_metadata(None)
+    meta = table.schema.metadata or {}
+    if FEATURE_MATRIX in table.column_names and FEATURE_NAMES_KEY in meta:
+        names = json.loads(meta[FEATURE_NAMES_KEY])
+        col = table.column(FEATURE_MATRIX).combine_chunks()
+        values = to_numpy(col.flatten()).astype(np.float64, copy=False).reshape(table.num_rows, len(names))
+        return head, names, values
+    names = table.column_names[n_head:]
+    values = np.column_stack([to_numpy(table.column(j)).astype(np.float64, copy=False)
+                              for j in range(n_head, table.num_columns)]) if names else \
+        np.zeros((table.num_rows, 0))
+    return head, names, values
+
+
+def read_features_parts(paths: Iterable[Path]):
+    """The features parts as one table, a column per feature (the union of the names, first-seen
+    order; missing values null), sorted by scenario_id; None without parts."""
+    pa = _pa()
+    tables = []
+    for p in sorted(paths):
+        head, names, values = read_features_part(p)
+        arrays = list(head.columns) + _columns_of(np.ascontiguousarray(values.T))
+        schema = pa.schema(list(head.schema) + [pa.field(n, pa.float64()) for n in names])
+        tables.append(pa.Table.from_arrays(arrays, schema=schema))
+    if not tables:
+        return None
+    if all(t.schema.equals(tables[0].schema) for t in tables):
+        table = pa.concat_tables(tables)
+    else:
+        table = pa.concat_tables(tables, promote_options="default")
+    return table.sort_by("scenario_id").combine_chunks()
 
 
 def signals_table(ids: list[int], labels: list[Mapping], fs_hz: list[float],
@@ -230,22 +391,23 @@ def signals_table(ids: list[int], labels: list[Mapping], fs_hz: list[float],
     :func:`encode_channel`, in the channel's unit.
     """
     pa = _pa()
-    arrays = [pa.array(ids, type=pa.int64())] + _label_arrays(labels) + [pa.array(fs_hz, type=pa.float64())]
-    fields = [pa.field("scenario_id", pa.int64())] + label_schema() + [pa.field("fs_hz", pa.float64())]
+    arrays, fields = _head_arrays(ids, labels)
+    arrays.append(_from_numpy(np.asarray(fs_hz, dtype=np.float64), pa.float64()))
+    fields.append(pa.field("fs_hz", pa.float64()))
     lengths = np.array([len(next(iter(c.values()))) if c else 0 for c in channels], dtype=np.int64)
-    offsets = pa.array(np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32))
+    offsets = _from_numpy(np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32), pa.int32())
     arrow_type = getattr(pa, SAMPLE_TYPES[sample_type][0])()
     scaled = sample_type != "float32"
     extra_arrays, extra_fields = [], []
+    dtype = {"float32": np.float32, "float16": np.float16, "int16": np.int16}[sample_type]
     for name in names:
         enc = [encode_channel(c[name], sample_type) for c in channels]
-        dtype = {"float32": np.float32, "float16": np.float16, "int16": np.int16}[sample_type]
-        values = np.concatenate([e[0] for e in enc]) if enc else np.zeros(0, dtype)
-        arrays.append(pa.ListArray.from_arrays(offsets, pa.array(values, type=arrow_type)))
+        values = np.concatenate([e[0] for e in enc]).astype(dtype, copy=False) if enc else np.zeros(0, dtype)
+        arrays.append(pa.ListArray.from_arrays(offsets, _from_numpy(values, arrow_type)))
         fields.append(pa.field(name, pa.list_(arrow_type)))
         if scaled:
-            extra_arrays += [pa.array([e[1] for e in enc], type=pa.float64()),
-                             pa.array([e[2] for e in enc], type=pa.float64())]
+            extra_arrays += [_from_numpy(np.array([e[1] for e in enc], dtype=np.float64), pa.float64()),
+                             _from_numpy(np.array([e[2] for e in enc], dtype=np.float64), pa.float64())]
             extra_fields += [pa.field(f"{name}__offset", pa.float64()), pa.field(f"{name}__scale", pa.float64())]
     return pa.Table.from_arrays(arrays + extra_arrays, schema=pa.schema(fields + extra_fields))
 
@@ -270,8 +432,8 @@ def table_to_parquet_bytes(table, kind: str) -> bytes:
     if kind == "signals":
         list_fields = [f for f in table.schema if str(f.type).startswith("list")]
         list_cols = [f.name for f in list_fields]
-        row_bytes = max(1, sum(len(table.column(f.name).combine_chunks().values) * f.type.value_type.byte_width
-                               for f in list_fields) // max(1, table.num_rows))
+        row_bytes = max(1, sum(sum(len(c.flatten()) for c in table.column(f.name).chunks)
+                               * f.type.value_type.byte_width for f in list_fields) // max(1, table.num_rows))
         rows = max(1, min(table.num_rows, SIGNALS_ROW_GROUP_BYTES // row_bytes))
         pq.write_table(table, buf, compression="zstd", row_group_size=rows,
                        use_dictionary=["fault_type", "fault_bearing"], use_byte_stream_split=list_cols,
@@ -293,20 +455,18 @@ def scenarios_table(rows: list[Mapping], param_keys: list[str], param_kinds: Map
     from .sampler import param_column
 
     pa = _pa()
-    arrays = [pa.array([r["scenario_id"] for r in rows], type=pa.int64())]
-    arrays += _label_arrays([r["labels"] for r in rows])
-    fields = [pa.field("scenario_id", pa.int64())] + label_schema()
+    arrays, fields = _head_arrays([r["scenario_id"] for r in rows], [r["labels"] for r in rows])
     for key in param_keys:
         typ = _arrow_type(param_kinds[key])
         vals = [r["params"].get(key) for r in rows]
         if typ == pa.string():
             vals = [None if v is None else str(v) for v in vals]
-        arrays.append(pa.array(vals, type=typ))
+        arrays.append(_to_arrow(vals, typ))
         fields.append(pa.field(param_column(key), typ))
-    arrays += [pa.array([r["seed"] for r in rows], type=pa.int64()),
-               pa.array([r["status"] for r in rows], type=pa.string()),
-               pa.array([r["error"] for r in rows], type=pa.string()),
-               pa.array([int(r.get("retried_steps", 0)) for r in rows], type=pa.int64())]
+    arrays += [_to_arrow([r["seed"] for r in rows], pa.int64()),
+               _to_arrow([r["status"] for r in rows], pa.string()),
+               _to_arrow([r["error"] for r in rows], pa.string()),
+               _to_arrow([int(r.get("retried_steps", 0)) for r in rows], pa.int64())]
     fields += [pa.field("seed", pa.int64()), pa.field("status", pa.string()), pa.field("error", pa.string()),
                pa.field("retried_steps", pa.int64())]
     return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
@@ -458,67 +618,61 @@ def read_tables(paths: Iterable[Path]):
     return table.sort_by("scenario_id").combine_chunks()
 
 
+def _part_index(path) -> tuple[np.ndarray, tuple, Any]:
+    """``(scenario ids, feature names, schema of the id and label columns)`` of a features part."""
+    import pyarrow.ipc as ipc
+
+    pa = _pa()
+    n_head = 1 + len(LABEL_COLUMNS)
+    with pa.OSFile(str(path), "rb") as f:
+        reader = ipc.open_file(f)
+        schema = reader.schema
+        ids = [to_numpy(reader.get_batch(i).column(0)) for i in range(reader.num_record_batches)]
+    ids = np.concatenate(ids).astype(np.int64) if ids else np.zeros(0, np.int64)   # a copy: frees the part
+    meta = schema.metadata or {}
+    names = json.loads(meta[FEATURE_NAMES_KEY]) if FEATURE_NAMES_KEY in meta else schema.names[n_head:]
+    return ids, tuple(names), pa.schema(list(schema)[:n_head])
+
+
 def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray) -> bool:
     """Stream the features parts (Arrow IPC) into one Parquet file, a row group per few parts.
 
     Memory stays that of one row group (:data:`FEATURES_ROW_GROUP_BYTES`) whatever the
-    number of scenarios: parts are read one at a time and only their values kept (an Arrow
-    table of thousands of columns costs a few MiB of array objects besides its values),
-    several parts to a row group (one per part would cost a Parquet column chunk per
-    feature and part: seconds of metadata). What still grows is the file's footer, about
-    a kilobyte per feature and row group (3 MiB per ~600 scenarios here).
-    Done when the parts' schemas are equal and their scenario ids, part after part, ascend
+    number of scenarios: parts are read one at a time, each as its value matrix
+    (:func:`read_features_part`), several parts to a row group (one per part would cost a
+    Parquet column chunk per feature and part: seconds of metadata). What still grows is the
+    file's footer, about a kilobyte per feature and row group (3 MiB per ~600 scenarios here).
+    Done when the parts have the same features and their scenario ids, part after part, ascend
     and equal ``ok_ids`` (the usual case: one System, or parts whose id ranges do not
     interleave); returns False otherwise (nothing written: the caller concatenates in memory).
     """
-    import pyarrow as pa
-    import pyarrow.ipc as ipc
     import pyarrow.parquet as pq
 
-    def open_part(p, fields=None):
-        options = None if fields is None else ipc.IpcReadOptions(included_fields=fields)
-        return ipc.open_file(pa.OSFile(str(p), "rb"), options=options)   # read, not mapped: freed with the table
-
-    schema = None
-    firsts = []
-    for p in paths:
-        r = open_part(p, [0])
-        if schema is None:
-            schema = open_part(p).schema
-        elif not open_part(p).schema.equals(schema):
-            return False
-        ids = np.array(r.read_all().column(0).to_numpy(), copy=True)   # a copy: a view would keep the part
-        firsts.append((int(ids[0]) if len(ids) else -1, str(p), ids))
-    firsts.sort(key=lambda t: t[0])
-    order = [t for t in firsts if len(t[2])]
-    ids = np.concatenate([t[2] for t in order]) if order else np.zeros(0, np.int64)
-    if schema is None or not np.array_equal(ids, ok_ids):
+    pa = _pa()
+    index = [(p,) + _part_index(p) for p in paths]
+    if not index or any(names != index[0][2] or not head.equals(index[0][3]) for _, _, names, head in index):
+        return False
+    order = sorted((t for t in index if len(t[1])), key=lambda t: int(t[1][0]))
+    ids = np.concatenate([t[1] for t in order]) if order else np.zeros(0, np.int64)
+    if not np.array_equal(ids, ok_ids):
         return False
     from ..storage import atomic_path
 
+    names = list(index[0][2])
+    schema = pa.schema(list(index[0][3]) + [pa.field(n, pa.float64()) for n in names])
     with atomic_path(target) as tmp:
-        n_head = 1 + len(LABEL_COLUMNS)          # scenario_id and labels, then float64 features
-        floats = all(f.type == pa.float64() for f in list(schema)[n_head:])
-
         def flush(heads, blocks):
-            head = pa.concat_tables(heads)
-            if floats:   # one Arrow array per column and row group, from the parts' value matrices
-                arrays = list(head.columns) + [pa.array(np.concatenate([b[:, j] for b in blocks]))
-                                               for j in range(blocks[0].shape[1])]
-                out.write_table(pa.Table.from_arrays(arrays, schema=schema))
-            else:        # pragma: no cover - features are float64 (features_table)
-                out.write_table(pa.concat_tables(blocks))
+            head = pa.concat_tables(heads).combine_chunks()
+            values = np.concatenate(blocks, axis=0).T                        # (features, rows)
+            out.write_table(pa.Table.from_arrays(list(head.columns) + _columns_of(values), schema=schema))
 
         with pq.ParquetWriter(str(tmp), schema, **FEATURES_PARQUET_OPTIONS) as out:
             heads, blocks, rows = [], [], 0
-            for _, p, _ in order:
-                t = open_part(p).read_all()
-                heads.append(t.select(list(range(n_head))).combine_chunks())
-                # the values alone (a part's Arrow table of thousands of columns is mostly objects)
-                blocks.append(np.column_stack([t.column(j).to_numpy() for j in range(n_head, t.num_columns)])
-                              if floats else t)
-                rows += t.num_rows
-                del t
+            for p, _, _, _ in order:
+                head, _, values = read_features_part(p)
+                heads.append(head)
+                blocks.append(values)
+                rows += len(values)
                 if rows * len(schema) * 8 >= FEATURES_ROW_GROUP_BYTES:
                     flush(heads, blocks)
                     heads, blocks, rows = [], [], 0

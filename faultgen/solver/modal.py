@@ -15,20 +15,22 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 import time
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Callable, NamedTuple
 
 import numpy as np
-import scipy.ndimage
-import scipy.signal
 
 from ..errors import InputError, SimulationError
-from ..model import system as sysmod
-from ..model.bearing import cage_frequency_hz
-from ..model.faults import FaultInputs
-from ..model.bearing import ball_spin_frequency_hz
 from ..recipe import Recipe, mode_cutoff_hz, steps_per_sample
-from . import newmark
+
+# scipy.signal and scipy.ndimage, the model (scipy.linalg, scipy.optimize) and the kernel (numba) are
+# imported by the functions that use them: ``band_limit_hz`` is all a dataset's writer needs of this
+# module, and importing the rest costs a second or two.
+if TYPE_CHECKING:  # pragma: no cover
+    from ..model import system as sysmod
+    from ..model.faults import FaultInputs
+    from . import newmark
 
 __all__ = ["band_limit_hz", "settle_time_s", "prewarp", "prepare", "anti_alias_filter", "acceleration_filters",
            "OutputLayout", "integrate_record", "new_state"]
@@ -81,6 +83,8 @@ def settle_time_s(system: sysmod.System, recipe: Recipe) -> float:
     .. [1] Rao, S. S., *Mechanical Vibrations*, 5th ed., Pearson, 2011, §2.6
        (free vibration with viscous damping; time constant 1/(ζ ω_n)).
     """
+    from ..model import system as sysmod
+
     value = recipe["simulation.settle_s"]
     if value != "auto":
         return float(value)
@@ -89,12 +93,153 @@ def settle_time_s(system: sysmod.System, recipe: Recipe) -> float:
     if not zeta > 0:
         raise InputError(f'recipe error: simulation.settle_s = "auto": allowed only with simulation.damping_ratio '
                          f'> 0 (got {zeta:g}: an undamped transient never decays); give settle_s in s')
-    basis = sysmod.simulation_basis(system, mode_cutoff_hz(recipe), sim["static_correction"])
-    omega = basis.omega_rad_s[~basis.is_correction]
-    elastic = omega[omega > RIGID_MODE_FRACTION * omega.max()] if len(omega) else omega
-    if not len(elastic):
+    cutoff, static_correction = mode_cutoff_hz(recipe), bool(sim["static_correction"])
+
+    def slowest():
+        basis = sysmod.simulation_basis(system, cutoff, static_correction)
+        omega = basis.omega_rad_s[~basis.is_correction]
+        elastic = omega[omega > RIGID_MODE_FRACTION * omega.max()] if len(omega) else omega
+        return float(elastic.min()) if len(elastic) else None
+
+    omega_min = _per_system(system, ("slowest elastic mode", cutoff, static_correction), slowest)
+    if omega_min is None:
         return 0.0
-    return SETTLE_TIME_CONSTANTS / (zeta * float(elastic.min()))
+    return SETTLE_TIME_CONSTANTS / (zeta * omega_min)
+
+
+# --------------------------------------------------------------------------- what scenarios of a System share
+#: the key of this module's entries in ``System._cache`` (the System's own cache, next to its modes)
+_CACHE_KEY = "faultgen.solver.modal"
+#: time-step constant sets kept per System (one per distinct ``fs_hz``, steps per sample, damping
+#: ratio, retry sub-steps and prewarp setting; a recipe that samples one of them keeps the last few)
+MAX_STEP_SETS = 8
+_CACHE_LOCK = threading.Lock()   # dask runs scenarios of one System in threads
+
+
+def _per_system(system: sysmod.System, key: tuple, build: Callable, bound: int | None = None):
+    """``build()`` once per System and ``key``, kept in the System's cache (the oldest of more than
+    ``bound`` entries of the same kind, ``key[0]``, dropped). ``build`` runs outside the lock: two
+    threads may both build an entry, and they build the same one."""
+    store = system._cache.setdefault(_CACHE_KEY, {})
+    hit = store.get(key)
+    if hit is None:
+        hit = build()
+        with _CACHE_LOCK:
+            if bound is not None:
+                same = [k for k in store if k[0] == key[0]]
+                for k in same[:max(0, len(same) - bound + 1)]:
+                    store.pop(k, None)
+            store[key] = hit
+    return hit
+
+
+class _SystemPart(NamedTuple):
+    """The kernel inputs that depend on the System alone (its basis, output points, bearings, mesh)."""
+
+    phi: np.ndarray            # (n, m) dynamic mode shapes
+    omega: np.ndarray          # (m,) rad/s
+    u_raw: np.ndarray          # (m, r) Φᵀ of the coupling loads
+    rows: list                 # output DOFs
+    layout: "OutputLayout"
+    p_static: np.ndarray       # (r, r) static correction seen by the coupling coordinates
+    pm_static: np.ndarray      # (rows, r) static correction seen at the output points
+    qs_b: np.ndarray
+    n_balls: np.ndarray
+    cos_base: np.ndarray
+    sin_base: np.ndarray
+    y_scale: np.ndarray
+    geom: np.ndarray
+    hand: np.ndarray
+    preload: np.ndarray
+    clearance: np.ndarray
+    kp: np.ndarray
+
+
+def _system_part(system: sysmod.System, cutoff_hz: float, static_correction: bool) -> _SystemPart:
+    from ..model import system as sysmod
+
+    basis = sysmod.simulation_basis(system, cutoff_hz, static_correction)
+    dynamic = ~basis.is_correction
+    phi = basis.shapes[:, dynamic]
+    loads = sysmod.coupling_loads(system)  # (n, r): Tᵀ per bearing coordinate, V per mesh
+    u_raw = phi.T @ loads
+    rows, layout = _output_rows(system, int((~dynamic).sum()))
+    p_static = np.zeros((u_raw.shape[1], u_raw.shape[1]))
+    pm_static = np.zeros((len(rows), u_raw.shape[1]))
+    if (~dynamic).any():  # massless static correction vectors: U_s diag(1/ω²) U_sᵀ
+        shapes_s = basis.shapes[:, ~dynamic]
+        w2_s = basis.omega_rad_s[~dynamic][:, None] ** 2
+        u_s = shapes_s.T @ loads
+        p_static = u_s.T @ (u_s / w2_s)
+        pm_static = shapes_s[rows, :] @ (u_s / w2_s)
+    qs = system.static.displacement_m
+    nb = len(system.bearings)
+    qs_b = np.ascontiguousarray(np.array([site.relative_map(system.n_dofs) @ qs for site in system.bearings]))
+    n_balls = np.array([s.geometry.ball_count for s in system.bearings], dtype=np.int64)
+    zmax = int(n_balls.max())
+    cos_base = np.zeros((nb, zmax))
+    sin_base = np.zeros((nb, zmax))
+    for b, z in enumerate(n_balls):
+        base = 2 * np.pi * np.arange(z) / z
+        cos_base[b, :z] = np.cos(base)
+        sin_base[b, :z] = np.sin(base)
+    # tilts are converted to contact displacements by the inner groove-centre radius
+    y_scale = np.concatenate([np.array([1.0, 1.0, 1.0, s.geometry.inner_groove_centre_radius_m,
+                                        s.geometry.inner_groove_centre_radius_m]) for s in system.bearings]
+                             + [np.ones(len(system.meshes))])
+    return _SystemPart(
+        phi=phi, omega=basis.omega_rad_s[dynamic], u_raw=u_raw, rows=rows, layout=layout, p_static=p_static,
+        pm_static=pm_static, qs_b=qs_b, n_balls=n_balls, cos_base=cos_base, sin_base=sin_base, y_scale=y_scale,
+        geom=np.array([sysmod.bearing_kernel_args(s) for s in system.bearings]),
+        hand=np.array([float(s.hand) for s in system.bearings]),
+        preload=np.array([s.preload_m for s in system.bearings]),
+        clearance=np.array([s.radial_clearance_m for s in system.bearings]),
+        kp=np.array([s.hertz_constant_n_m1p5 for s in system.bearings]))
+
+
+class _StepPart(NamedTuple):
+    """The kernel inputs of one time step, damping and retry setting (System + those settings)."""
+
+    dt: float
+    damping: np.ndarray
+    d_inv: np.ndarray
+    u: np.ndarray
+    ut: np.ndarray
+    p: np.ndarray
+    pm: np.ndarray
+    ua: np.ndarray
+    shapes_g: np.ndarray       # (n, m) gain-scaled mode shapes (the rotating loads)
+    taps: np.ndarray
+    sub_k: int
+    dt_f: float
+    damping_f: np.ndarray
+    d_inv_f: np.ndarray
+    u_f: np.ndarray
+    ut_f: np.ndarray
+    p_f: np.ndarray
+    to_fine: np.ndarray
+
+
+def _step_part(system: sysmod.System, sp: _SystemPart, dt: float, k: int, damping_ratio: float, sub_k: int,
+               prewarped: bool) -> _StepPart:
+    from ..model import system as sysmod
+
+    zeta0 = sysmod.modal_damping_ratios(system, sp.phi, sp.omega, damping_ratio)
+    damping, d_inv, u, p, gain, feed = _step_constants(sp.omega, zeta0, dt, prewarped, sp.u_raw, sp.p_static)
+    # the massless part seen at the output points: prewarp feedthrough and static correction
+    pm = sp.phi[sp.rows, :] @ (feed[:, None] * sp.u_raw) + sp.pm_static
+    ua = np.ascontiguousarray(sp.phi[sp.rows, :] * np.sqrt(gain)[None, :])
+    shapes_g = sp.phi * np.sqrt(gain)[None, :]
+    # the retry model: sub_k steps of dt / sub_k, prewarped for that step (the same modes)
+    dt_f = dt / max(sub_k, 1)
+    damping_f, d_inv_f, u_f, p_f, gain_f, _ = _step_constants(sp.omega, zeta0, dt_f, prewarped, sp.u_raw,
+                                                              sp.p_static)
+    return _StepPart(
+        dt=float(dt), damping=np.ascontiguousarray(damping), d_inv=np.ascontiguousarray(d_inv), u=u,
+        ut=np.ascontiguousarray(u.T), p=p, pm=np.ascontiguousarray(pm), ua=ua, shapes_g=shapes_g,
+        taps=anti_alias_filter(k), sub_k=sub_k if sub_k > 1 else 0, dt_f=float(dt_f),
+        damping_f=np.ascontiguousarray(damping_f), d_inv_f=np.ascontiguousarray(d_inv_f), u_f=u_f,
+        ut_f=np.ascontiguousarray(u_f.T), p_f=p_f, to_fine=np.sqrt(gain / gain_f))
 
 
 def prewarp(omega_rad_s: np.ndarray, damping_ratio, dt_s: float, limit: float = 1.2):
@@ -206,43 +351,27 @@ def prepare(system: sysmod.System, recipe: Recipe, faults: FaultInputs,
         False gives the plain modal equations (for comparisons with a
         continuous-time integrator).
     """
+    from ..model.bearing import ball_spin_frequency_hz, cage_frequency_hz
+    from . import newmark
+
     sim = recipe.section("simulation")
-    basis = sysmod.simulation_basis(system, mode_cutoff_hz(recipe), sim["static_correction"])
-    dynamic = ~basis.is_correction
-    phi = basis.shapes[:, dynamic]
-    omega = basis.omega_rad_s[dynamic]
-    dt = 1.0 / (sim["fs_hz"] * steps_per_sample(recipe))
-    zeta0 = sysmod.modal_damping_ratios(system, phi, omega, sim["damping_ratio"])
-    loads = sysmod.coupling_loads(system)  # (n, r): Tᵀ per bearing coordinate, V per mesh
-    u_raw = phi.T @ loads
-    rows, layout = _output_rows(system, int((~dynamic).sum()))
-    p_static = np.zeros((u_raw.shape[1], u_raw.shape[1]))
-    pm_static = np.zeros((len(rows), u_raw.shape[1]))
-    if (~dynamic).any():  # massless static correction vectors: U_s diag(1/ω²) U_sᵀ
-        shapes_s = basis.shapes[:, ~dynamic]
-        w2_s = basis.omega_rad_s[~dynamic][:, None] ** 2
-        u_s = shapes_s.T @ loads
-        p_static = u_s.T @ (u_s / w2_s)
-        pm_static = shapes_s[rows, :] @ (u_s / w2_s)
-    damping, d_inv, u, p, gain, feed = _step_constants(omega, zeta0, dt, prewarped, u_raw, p_static)
-    # the massless part seen at the output points: prewarp feedthrough and static correction
-    pm = phi[rows, :] @ (feed[:, None] * u_raw) + pm_static
-    ua = np.ascontiguousarray(phi[rows, :] * np.sqrt(gain)[None, :])
+    cutoff, static_correction = mode_cutoff_hz(recipe), bool(sim["static_correction"])
+    k = steps_per_sample(recipe)
+    dt = 1.0 / (sim["fs_hz"] * k)
+    sub_k = int(sim["retry_substeps"])
+    damping_ratio = float(sim["damping_ratio"])
+    sp = _per_system(system, ("system", cutoff, static_correction),
+                     lambda: _system_part(system, cutoff, static_correction))
+    st = _per_system(system, ("steps", cutoff, static_correction, float(dt), int(k), damping_ratio, sub_k,
+                              bool(prewarped)),
+                     lambda: _step_part(system, sp, dt, k, damping_ratio, sub_k, prewarped), bound=MAX_STEP_SETS)
+    layout = sp.layout
     static = system.static
-    qs = static.displacement_m
     nb = len(system.bearings)
-    qs_b = np.ascontiguousarray(np.array([site.relative_map(system.n_dofs) @ qs for site in system.bearings]))
     f_in = recipe["operating.input_speed_hz"]
     cage_rate = np.array([2 * np.pi * float(cage_frequency_hz(s.geometry, s.speed_ratio * f_in))
                           for s in system.bearings])
-    n_balls = np.array([s.geometry.ball_count for s in system.bearings], dtype=np.int64)
-    zmax = int(n_balls.max())
-    cos_base = np.zeros((nb, zmax))
-    sin_base = np.zeros((nb, zmax))
-    for b, z in enumerate(n_balls):
-        base = 2 * np.pi * np.arange(z) / z
-        cos_base[b, :z] = np.cos(base)
-        sin_base[b, :z] = np.sin(base)
+    zmax = sp.cos_base.shape[1]
     fault_terms = faults.terms
     offsets = np.cumsum([0] + [t.n_terms for t in fault_terms]).astype(np.int64)
 
@@ -255,48 +384,32 @@ def prepare(system: sysmod.System, recipe: Recipe, faults: FaultInputs,
     wav_rate = np.concatenate([t.rate_rad_s for t in fault_terms]).astype(float)
     wav_amp = np.concatenate([padded(t.amplitude_m) for t in fault_terms], axis=0)
     wav_phase = np.concatenate([padded(t.phase_rad) for t in fault_terms], axis=0)
-    # tilts are converted to contact displacements by the inner groove-centre radius
-    y_scale = np.concatenate([np.array([1.0, 1.0, 1.0, s.geometry.inner_groove_centre_radius_m,
-                                        s.geometry.inner_groove_centre_radius_m]) for s in system.bearings]
-                             + [np.ones(len(system.meshes))])
     mesh = system.meshes[0] if system.meshes else None
     # rotating loads: F (cos(Ωt + φ), sin(Ωt + φ)) on (x, y) = cos Ωt (F cos φ, F sin φ) + sin Ωt (−F sin φ, F cos φ)
-    shapes_g = phi * np.sqrt(gain)[None, :]
     rot_rate, rot_cos, rot_sin = [], [], []
     for ld in system.rotating_loads:
         amp = ld.amplitude_n(f_in)
-        wx, wy = shapes_g[ld.dofs[0]], shapes_g[ld.dofs[1]]
+        wx, wy = st.shapes_g[ld.dofs[0]], st.shapes_g[ld.dofs[1]]
         rot_rate.append(ld.rate_rad_s(f_in))
         rot_cos.append(amp * (math.cos(ld.phase_rad) * wx + math.sin(ld.phase_rad) * wy))
         rot_sin.append(amp * (-math.sin(ld.phase_rad) * wx + math.cos(ld.phase_rad) * wy))
-    m = len(omega)
-    k = steps_per_sample(recipe)
-    # the retry model: sub_k steps of dt / sub_k, prewarped for that step (the same modes)
-    sub_k = int(sim["retry_substeps"])
-    dt_f = dt / max(sub_k, 1)
-    damping_f, d_inv_f, u_f, p_f, gain_f, _ = _step_constants(omega, zeta0, dt_f, prewarped, u_raw, p_static)
+    m = len(sp.omega)
     jit_rows = [np.zeros((0, zmax)) if j is None else padded(j) for j in faults.jitter]
     jitter_offsets = np.cumsum([0] + [len(j) for j in jit_rows]).astype(np.int64)
     shaft_rate = np.array([2 * np.pi * s.speed_ratio * f_in for s in system.bearings])
     spin_rate = np.array([2 * np.pi * float(ball_spin_frequency_hz(s.geometry, s.speed_ratio * f_in))
                           for s in system.bearings])
-    taps = anti_alias_filter(k)
     model = newmark.KernelModel(
-        dt=float(dt), damping=np.ascontiguousarray(damping), d_inv=np.ascontiguousarray(d_inv), u=u,
-        ut=np.ascontiguousarray(u.T), p=p, ua=ua, pm=np.ascontiguousarray(pm), n_disp=3 * len(layout.housings),
-        y_scale=y_scale, hertz=sim["bearing_model"] == "hertz", qs_b=qs_b,
+        dt=st.dt, damping=st.damping, d_inv=st.d_inv, u=st.u, ut=st.ut, p=st.p, ua=st.ua, pm=st.pm,
+        n_disp=3 * len(layout.housings), y_scale=sp.y_scale, hertz=sim["bearing_model"] == "hertz", qs_b=sp.qs_b,
         fb0=np.ascontiguousarray(static.bearing_force_n), kb0=np.ascontiguousarray(static.bearing_stiffness_n_m),
         cage_rate=cage_rate, slip=np.ascontiguousarray(faults.slip, dtype=float),
         jitter=np.ascontiguousarray(np.concatenate(jit_rows, axis=0)), jitter_offsets=jitter_offsets,
         jitter_knot_s=np.ascontiguousarray(faults.jitter_knot_s, dtype=float),
         spall=np.ascontiguousarray(faults.spall, dtype=float), shaft_rate=shaft_rate, spin_rate=spin_rate,
-        n_balls=n_balls, cos_base=cos_base, sin_base=sin_base, wav_offsets=offsets,
+        n_balls=sp.n_balls, cos_base=sp.cos_base, sin_base=sp.sin_base, wav_offsets=offsets,
         wav_channel=wav_channel, wav_rate=wav_rate, wav_amp=wav_amp, wav_phase=wav_phase,
-        geom=np.array([sysmod.bearing_kernel_args(s) for s in system.bearings]),
-        hand=np.array([float(s.hand) for s in system.bearings]),
-        preload=np.array([s.preload_m for s in system.bearings]),
-        clearance=np.array([s.radial_clearance_m for s in system.bearings]),
-        kp=np.array([s.hertz_constant_n_m1p5 for s in system.bearings]),
+        geom=sp.geom, hand=sp.hand, preload=sp.preload, clearance=sp.clearance, kp=sp.kp,
         n_mesh=len(system.meshes),
         mesh_hz=float(mesh.mesh_order * f_in) if mesh else 0.0,
         mesh_shape=mesh.shape if mesh else np.ones(2),
@@ -306,15 +419,16 @@ def prepare(system: sysmod.System, recipe: Recipe, faults: FaultInputs,
         rot_sin=np.array(rot_sin, dtype=float).reshape(len(rot_rate), m),
         tol=float(sim["newton_tolerance_m"]), residual_tol=float(sim["newton_residual_tolerance_m"]),
         max_iter=int(sim["max_newton_iterations"]),
-        reuse_tangent=True, refresh_ratio=REFRESH_RATIO, taps=taps, steps_per_sample=int(k), first_out_step=0,
-        sub_k=sub_k if sub_k > 1 else 0, dt_f=float(dt_f), damping_f=np.ascontiguousarray(damping_f),
-        d_inv_f=np.ascontiguousarray(d_inv_f), u_f=u_f, ut_f=np.ascontiguousarray(u_f.T),
-        p_f=p_f, to_fine=np.sqrt(gain / gain_f))
+        reuse_tangent=True, refresh_ratio=REFRESH_RATIO, taps=st.taps, steps_per_sample=int(k), first_out_step=0,
+        sub_k=st.sub_k, dt_f=st.dt_f, damping_f=st.damping_f, d_inv_f=st.d_inv_f, u_f=st.u_f, ut_f=st.ut_f,
+        p_f=st.p_f, to_fine=st.to_fine)
     return model, layout
 
 
 def new_state(model: newmark.KernelModel, ntaps: int | None = None) -> newmark.KernelState:
     """A zero kernel state (the static equilibrium) for ``model``."""
+    from . import newmark
+
     m, r = model.u.shape
     ncol = newmark.record_columns(len(model.kp), model.ua.shape[0], model.n_disp)
     return newmark.KernelState(
@@ -327,6 +441,8 @@ def initial_acceleration(model: newmark.KernelModel, state: newmark.KernelState)
     """η̈(0) = −U h(0, 0) + g(0): a consistent start from the static equilibrium (at t = 0 the
     mesh is off its mean stiffness, a waviness already deforms the contacts and the rotating
     loads act)."""
+    from . import newmark
+
     h, _ = newmark.nonlinear_terms_at(0.0, np.zeros(model.u.shape[1]), model)
     g = np.zeros(model.u.shape[0])
     newmark.rotating_modal_force(0.0, model, g)
@@ -336,6 +452,8 @@ def initial_acceleration(model: newmark.KernelModel, state: newmark.KernelState)
 
 def initial_record(model: newmark.KernelModel) -> np.ndarray:
     """The recorded channels at t = 0 (static equilibrium): the filter's initial history."""
+    from . import newmark
+
     nb = len(model.kp)
     na = model.ua.shape[0]
     rec = np.zeros(newmark.record_columns(nb, na, model.n_disp))
@@ -353,6 +471,8 @@ def anti_alias_filter(steps_per_sample: int) -> np.ndarray:
     Kaiser window, ≥ 80 dB stop band from 0.6 fs_out (what folds into
     0–0.4 fs_out), pass band flat to 0.4 fs_out. An odd number of taps.
     """
+    import scipy.signal
+
     k = steps_per_sample
     if k == 1:
         return np.ones(1)
@@ -420,6 +540,10 @@ def integrate_record(recipe: Recipe, model: newmark.KernelModel, layout: OutputL
     SimulationError
         Newton failure or divergence (step, time and residual in the message).
     """
+    import scipy.ndimage
+
+    from . import newmark
+
     sim = recipe.section("simulation")
     k = steps_per_sample(recipe)
     dt = model.dt
