@@ -376,6 +376,20 @@ COMPONENTS["sensors"] = {
     "background_density_m_s2_rthz": Key("float", 0.0, "a number >= 0", _nonneg,
                                         doc="broadband machine vibration at the housing (independent of the fault), "
                                             "(m/s^2)/sqrt(Hz), coloured by the transfer path"),
+    # the discrete background at the housing (faultgen/model/background.py), independent of the fault
+    "background_shaft_m_s2": Key("float", 0.0, "a number >= 0", _nonneg,
+                                 doc="RMS of the 1x shaft harmonic at the housing, m/s^2 (the k-th: / k)"),
+    "background_shaft_harmonics": Key("int", 0, "an integer in [0, 50]", lambda x: 0 <= x <= 50,
+                                      doc="number of shaft harmonics k fr of the background"),
+    "background_tones": Key("int", 0, "an integer in [0, 50]", lambda x: 0 <= x <= 50,
+                            doc="number of foreign tones at random frequencies in [10 Hz, 0.45 fs]"),
+    "background_tone_m_s2": Key("float", 0.0, "a number >= 0", _nonneg, doc="RMS of each foreign tone, m/s^2"),
+    "background_knock_rate_hz": Key("float", 0.0, "a number in [0, 1000]", lambda x: 0 <= x <= 1000,
+                                    doc="mean rate of random knocks (a Poisson process), 1/s"),
+    "background_knock_m_s2": Key("float", 0.0, "a number >= 0", _nonneg,
+                                 doc="median peak housing acceleration of a knock (half-sine), m/s^2"),
+    "background_knock_duration_s": Key("float", 2e-4, "a number in (0, 0.1]", lambda x: 0 < x <= 0.1,
+                                       doc="duration of a knock's half-sine pulse, s"),
 }
 
 #: the waviness keys of [fault] (must keep their defaults for a spall) and the spall keys

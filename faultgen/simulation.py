@@ -14,24 +14,37 @@ Band limit: see :func:`band_limit_hz` — 2 kHz at the default settings
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, NamedTuple
+import sys
+from typing import TYPE_CHECKING, Any, Mapping, NamedTuple
 
 import numpy as np
 
 from . import __version__
-from ._numba import single_threaded_blas
 from .errors import InputError
-from .model import kinematics
-from .model import system as sysmod
-from .model.accelerometer import Accelerometer, common_oversampling, noise_floor, sensor_channel
-from .model.faults import fault_inputs
-from .model.transfer_path import TransferPath
 from .recipe import Recipe
 from .signals import SCHEMA_VERSION, Signals, channel_names
-from .solver import modal
-from .solver.modal import band_limit_hz, settle_time_s
+
+# The model (scipy.linalg, scipy.signal, scipy.optimize) and the solver (numba) are imported when
+# a run needs them: the channel names and labels of a recipe, all that a dataset's writer takes
+# from here, need neither (importing them costs a second or two).
+if TYPE_CHECKING:  # pragma: no cover
+    from .model import system as sysmod
+    from .model.accelerometer import Accelerometer
+    from .model.transfer_path import TransferPath
+    from .solver import modal
 
 __all__ = ["simulate", "band_limit_hz", "settle_time_s", "scenario_labels", "add_noise", "simulated_channels"]
+
+#: names re-exported from :mod:`faultgen.solver.modal`, imported on first use
+_FROM_MODAL = ("band_limit_hz", "settle_time_s")
+
+
+def __getattr__(name):
+    if name in _FROM_MODAL:
+        from .solver import modal
+
+        return getattr(modal, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def simulated_channels(recipe: Recipe) -> list[str]:
@@ -71,6 +84,8 @@ def scenario_labels(recipe: Recipe) -> dict:
 
 
 def _resolve(recipe_or_system, scenario) -> tuple[sysmod.System, Recipe]:
+    from .model import system as sysmod
+
     if isinstance(recipe_or_system, sysmod.System):
         system = recipe_or_system
         recipe = system.recipe
@@ -86,10 +101,40 @@ def _resolve(recipe_or_system, scenario) -> tuple[sysmod.System, Recipe]:
             recipe = recipe.with_overrides(dict(scenario))
     if system is None:
         system = sysmod.build_system(recipe)
-    elif recipe.system_fingerprint() != system.recipe.system_fingerprint():
+    elif recipe.system_fingerprint() != _own_fingerprint(system):
         raise InputError("simulate: the scenario changes the geometry, load or modal settings of the "
                          "System; build a System for it with faultgen.build_system")
     return system, recipe
+
+
+def _own_fingerprint(system: sysmod.System) -> str:
+    """``system.recipe.system_fingerprint()``, computed once per System."""
+    key = ("faultgen.simulation", "fingerprint")
+    fp = system._cache.get(key)
+    if fp is None:
+        fp = system._cache[key] = system.recipe.system_fingerprint()
+    return fp
+
+
+#: the threadpoolctl controller of :func:`_single_threaded_blas` and ``len(sys.modules)`` when it was made
+_BLAS_CONTROLLER: list = [None, -1]
+
+
+def _single_threaded_blas():
+    """Context manager: BLAS/LAPACK on one thread (:func:`faultgen._numba.single_threaded_blas`: the
+    same bits in every process, whatever its thread count).
+
+    The same limit, without threadpoolctl's scan of the process's shared libraries at every run (a
+    millisecond or more; several per run before): the controller found by one scan is kept until a
+    module has been imported since (a new BLAS comes with a new extension module).
+    """
+    controller, n_modules = _BLAS_CONTROLLER
+    if controller is None or n_modules != len(sys.modules):
+        from threadpoolctl import ThreadpoolController
+
+        controller = ThreadpoolController()
+        _BLAS_CONTROLLER[:] = [controller, len(sys.modules)]
+    return controller.limit(limits=1, user_api="blas")
 
 
 class _SensorChain(NamedTuple):
@@ -98,7 +143,8 @@ class _SensorChain(NamedTuple):
     direction_rad: float
     path: TransferPath
     accelerometer: Accelerometer
-    background_density_m_s2_rthz: float
+    background: Any  # faultgen.model.background.Background at the housing
+    shaft_hz: float  # speed of the shaft carrying the bearing (the background's shaft harmonics), Hz
     pre_roll: int  # output samples of warm-up before the kept window
 
 
@@ -108,7 +154,14 @@ _MAX_PRE_ROLL_S = 0.25
 
 def _sensor_chains(recipe: Recipe, settle_s: float) -> list[_SensorChain]:
     """The measurement chain of every ``[sensors.NAME]`` (docs/sensor.md): transfer path and accelerometer."""
+    from .model.accelerometer import Accelerometer, common_oversampling
+    from .model.background import Background
+    from .model.transfer_path import TransferPath
+    from .recipe import shaft_speed_ratios
+
     fs = recipe["simulation.fs_hz"]
+    ratios = shaft_speed_ratios(recipe)
+    bearings = recipe.section("bearings")
     chains = []
     for name, sn in recipe.section("sensors").items():
         key = f"sensors.{name}"
@@ -125,26 +178,35 @@ def _sensor_chains(recipe: Recipe, settle_s: float) -> list[_SensorChain]:
                             lowpass_hz=optional["lowpass_hz"], lowpass_order=sn["lowpass_order"],
                             noise_density_m_s2_rthz=sn["noise_density_m_s2_rthz"], oversample=factor)
         warm = min(path.settling_time_s(), _MAX_PRE_ROLL_S, settle_s)
+        background = Background(**{k: sn[f"background_{k}"] for k in (
+            "density_m_s2_rthz", "shaft_m_s2", "shaft_harmonics", "tones", "tone_m_s2", "knock_rate_hz",
+            "knock_m_s2", "knock_duration_s")})
+        shaft_hz = recipe["operating.input_speed_hz"] * ratios[bearings[sn["bearing"]]["shaft"]]
         chains.append(_SensorChain(name, sn["bearing"], math.radians(sn["direction_deg"]), path, acc,
-                                   sn["background_density_m_s2_rthz"], int(math.ceil(warm * fs))))
+                                   background, float(shaft_hz), int(math.ceil(warm * fs))))
     return chains
 
 
 def _sensor_signals(chains: list[_SensorChain], record: modal.Record, layout: modal.OutputLayout, pre: int,
                     seed: np.random.SeedSequence) -> dict:
     """``<sensor>_acc_m_s2`` (or ``_acc_g``): the housing acceleration along the sensor axis, plus the
-    optional broadband background at the housing, through the transfer path and the accelerometer, plus
-    its noise floor. The noise streams are children of ``seed`` (one pair per sensor, in recipe order):
-    they never depend on the signal or the label."""
+    optional background at the housing (:mod:`faultgen.model.background`: broadband, shaft harmonics,
+    tones, knocks), through the transfer path and the accelerometer, plus its noise floor. The noise
+    streams are children of ``seed`` (three per sensor, in recipe order: sensor noise, broadband
+    background, discrete background): they never depend on the signal or the label."""
+    from .model.accelerometer import sensor_channel
+    from .model.background import background_acceleration
+
     out = {}
     nb = len(layout.bearings)
     for chain, child in zip(chains, seed.spawn(len(chains))):
-        rng_noise, rng_background = (np.random.default_rng(c) for c in child.spawn(2))
+        rng_noise, rng_background, rng_discrete = (np.random.default_rng(c) for c in child.spawn(3))
         h = layout.housings.index(chain.bearing)
         acc = record.acceleration[:, nb + h, :]
         a = math.cos(chain.direction_rad) * acc[:, 0] + math.sin(chain.direction_rad) * acc[:, 1]
-        if chain.background_density_m_s2_rthz > 0:
-            a = a + noise_floor(a.size, chain.path.fs_hz, chain.background_density_m_s2_rthz, rng_background)
+        if chain.background.density_m_s2_rthz > 0 or chain.background.discrete:
+            a = a + background_acceleration(a.size, chain.path.fs_hz, chain.shaft_hz, chain.background,
+                                            rng_background, rng_discrete)
         y = sensor_channel(a, chain.path, chain.accelerometer, rng_noise)
         out[f"{chain.name.lower()}_acc_{chain.accelerometer.unit}"] = y[pre:]
     return out
@@ -152,7 +214,7 @@ def _sensor_signals(chains: list[_SensorChain], record: modal.Record, layout: mo
 
 def _channels(record: modal.Record, layout: modal.OutputLayout, pre: int = 0) -> dict:
     """The record as named channels (:func:`faultgen.signals.channel_names`), the pre-roll cut."""
-    record = modal.Record(*(a[pre:] for a in record))
+    record = type(record)(*(a[pre:] for a in record))
     out = {}
     for b, name in enumerate(layout.bearings):
         p = name.lower()
@@ -240,19 +302,39 @@ def add_noise(channels: dict, noise: Mapping[str, Any], fs_hz: float, rng: np.ra
     .. [2] STMicroelectronics, IIS3DWB datasheet DS12569 rev. 6, 2021
        (noise density 75 µg/√Hz 3-axis, 60 µg/√Hz 1-axis).
     """
+    sigmas = _noise_sigmas(channels, noise, fs_hz)
+    if sigmas is None:
+        return channels
+    return {name: x + sigmas[name] * rng.standard_normal(x.shape, dtype=np.float32) for name, x in channels.items()}
+
+
+def _noise_sigmas(channels: Mapping[str, np.ndarray], noise: Mapping[str, Any], fs_hz: float) -> dict | None:
+    """The standard deviation of :func:`add_noise`'s noise per channel (Python floats), or None: no noise."""
     snr_db = float(noise["snr_db"])
-    out = {}
     if math.isfinite(snr_db):
-        for name, x in channels.items():
-            sigma = math.sqrt(float(np.var(x)) / 10 ** (snr_db / 10))
-            out[name] = x + sigma * rng.standard_normal(x.shape, dtype=np.float32)
-        return out
+        return {name: math.sqrt(float(np.var(x)) / 10 ** (snr_db / 10)) for name, x in channels.items()}
     sigmas = {name: float(noise[_density_key(name).partition(".")[2]]) * math.sqrt(fs_hz / 2)
               for name in channels}
-    if not any(sigmas.values()):
-        return channels
-    for name, x in channels.items():
-        out[name] = x + sigmas[name] * rng.standard_normal(x.shape, dtype=np.float32)
+    return sigmas if any(sigmas.values()) else None
+
+
+def _noisy_float32(channels: Mapping[str, np.ndarray], noise: Mapping[str, Any], fs_hz: float,
+                   rng: np.random.Generator) -> dict:
+    """``{k: v.astype(np.float32) for k, v in add_noise(channels, ...).items()}``, the same bits, in one
+    pass per channel: the draws of all channels at once (one Generator call gives the draws of
+    the per-channel calls in sequence), scaled in place (float32, as ``sigma * z``), added in
+    float64 and rounded once into the float32 channel."""
+    sigmas = _noise_sigmas(channels, noise, fs_hz)
+    if sigmas is None:
+        return {name: x.astype(np.float32) for name, x in channels.items()}
+    sizes = {x.size for x in channels.values()}
+    if len(sizes) != 1 or any(x.ndim != 1 for x in channels.values()):   # pragma: no cover - one length here
+        return {k: v.astype(np.float32) for k, v in add_noise(channels, noise, fs_hz, rng).items()}
+    z = rng.standard_normal((len(channels), sizes.pop()), dtype=np.float32)
+    out = {}
+    for (name, x), zi in zip(channels.items(), z):
+        np.multiply(zi, sigmas[name], out=zi)        # a Python float times float32: float32, as sigma * z
+        out[name] = np.add(x, zi, out=np.empty(x.shape, np.float32))
     return out
 
 
@@ -286,22 +368,25 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
     SimulationError
         Newton failure or divergence (step, time and residual in the message).
     """
+    from .model import kinematics
+    from .model.faults import fault_inputs
+    from .solver import modal
+
     system, recipe = _resolve(recipe_or_system, scenario)
     # children 0, 1 as in the first version (ball phases, noise); 2 the cage jitter; 3 the sensors
     seeds = np.random.SeedSequence(recipe["simulation.seed"]).spawn(4)
-    with single_threaded_blas():  # the same bits in every process, whatever its thread count
-        settle = settle_time_s(system, recipe)
+    with _single_threaded_blas():  # the same bits in every process, whatever its thread count
+        settle = modal.settle_time_s(system, recipe)
         sensors = _sensor_chains(recipe, settle)
         pre = max((s.pre_roll for s in sensors), default=0)
         faults = fault_inputs(system, recipe, np.random.default_rng(seeds[0]), seeds[2], settle)
         model, layout = modal.prepare(system, recipe, faults)
         record, info = modal.integrate_record(recipe, model, layout, settle, progress, pre_roll_samples=pre)
-    channels = _channels(record, layout, pre)
-    # the channel noise of the recipe's [noise] (the sensors carry their own floor)
-    channels = add_noise(channels, recipe.section("noise"), float(recipe["simulation.fs_hz"]),
-                         np.random.default_rng(seeds[1]))
-    channels.update(_sensor_signals(sensors, record, layout, pre, seeds[3]))
-    channels = {k: v.astype(np.float32) for k, v in channels.items()}
+    # the channel noise of the recipe's [noise] (the sensors carry their own floor), float32
+    channels = _noisy_float32(_channels(record, layout, pre), recipe.section("noise"),
+                              float(recipe["simulation.fs_hz"]), np.random.default_rng(seeds[1]))
+    channels.update({k: v.astype(np.float32)
+                     for k, v in _sensor_signals(sensors, record, layout, pre, seeds[3]).items()})
     metadata = {
         "recipe": recipe.to_dict(),
         "scenario": scenario_labels(recipe),

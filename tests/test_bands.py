@@ -65,14 +65,23 @@ def test_a_sampling_rate_outside_the_supported_range_is_one_line():
         faultgen.load_recipe("cwru", {"simulation.fs_hz": 500.0})
 
 
-def test_the_sensor_noise_floor_does_not_depend_on_the_fault():
+#: the discrete background of faultgen.model.background: shaft harmonics, tones, knocks
+DISCRETE = {"sensors.DE.background_shaft_m_s2": 0.2, "sensors.DE.background_shaft_harmonics": 3,
+            "sensors.DE.background_tones": 2, "sensors.DE.background_tone_m_s2": 0.1,
+            "sensors.DE.background_knock_rate_hz": 20.0, "sensors.DE.background_knock_m_s2": 10.0}
+
+
+@pytest.mark.parametrize("extra", [{}, DISCRETE], ids=["broadband", "with shaft harmonics, tones, knocks"])
+def test_the_sensor_noise_floor_does_not_depend_on_the_fault(extra):
     """Healthy and faulty runs of one scenario (same seed) get the same sensor noise and background,
     sample for sample: the noise is drawn from the seed alone, in physical units."""
     def noise_of(fault):
-        sets = {"fault.type": fault, "simulation.duration_s": 0.2}
+        sets = {"fault.type": fault, "simulation.duration_s": 0.2, **extra}
         noisy = faultgen.simulate(faultgen.load_recipe("cwru", sets)).channels["de_acc_g"].astype(float)
         quiet = faultgen.simulate(faultgen.load_recipe("cwru", {**sets, **{
-            "sensors.DE.noise_density_m_s2_rthz": 0.0, "sensors.DE.background_density_m_s2_rthz": 0.0}}))
+            "sensors.DE.noise_density_m_s2_rthz": 0.0, "sensors.DE.background_density_m_s2_rthz": 0.0,
+            "sensors.DE.background_shaft_m_s2": 0.0, "sensors.DE.background_tone_m_s2": 0.0,
+            "sensors.DE.background_knock_m_s2": 0.0}}))
         return noisy - quiet.channels["de_acc_g"].astype(float)
 
     healthy, faulty = noise_of("none"), noise_of("outer")

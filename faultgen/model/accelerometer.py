@@ -44,8 +44,9 @@ housing acceleration) to the recorded value:
 Noise is added after the filters: a datasheet's spectral noise is the output
 noise referred to the input, measured on the chain's flat band.
 
-Not modelled (for later): background machine vibration that does not depend
-on the fault (broadband, shaft harmonics, foreign tones), the sensor's
+Background machine vibration that does not depend on the fault (broadband, shaft
+harmonics, foreign tones, knocks) is added at the housing, before the transfer path
+(:mod:`faultgen.model.background`). Not modelled (for later): the sensor's
 transverse sensitivity, amplitude non-linearity, clipping, the conditioner's
 slew limit, the ADC's quantisation, a mismatch between the nominal sensitivity
 and the one the acquisition converts with.
