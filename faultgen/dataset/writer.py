@@ -362,6 +362,18 @@ def read_features_part(path):
     return head, names, values
 
 
+def _concat_sorted(tables: list):
+    """The tables as one (schemas unified, missing columns null), sorted by scenario_id; None for none."""
+    if not tables:
+        return None
+    pa = _pa()
+    if all(t.schema.equals(tables[0].schema) for t in tables):
+        table = pa.concat_tables(tables)
+    else:
+        table = pa.concat_tables(tables, promote_options="default")
+    return table.sort_by("scenario_id").combine_chunks()
+
+
 def read_features_parts(paths: Iterable[Path]):
     """The features parts as one table, a column per feature (the union of the names, first-seen
     order; missing values null), sorted by scenario_id; None without parts."""
@@ -372,13 +384,7 @@ def read_features_parts(paths: Iterable[Path]):
         arrays = list(head.columns) + _columns_of(np.ascontiguousarray(values.T))
         schema = pa.schema(list(head.schema) + [pa.field(n, pa.float64()) for n in names])
         tables.append(pa.Table.from_arrays(arrays, schema=schema))
-    if not tables:
-        return None
-    if all(t.schema.equals(tables[0].schema) for t in tables):
-        table = pa.concat_tables(tables)
-    else:
-        table = pa.concat_tables(tables, promote_options="default")
-    return table.sort_by("scenario_id").combine_chunks()
+    return _concat_sorted(tables)
 
 
 def signals_table(ids: list[int], labels: list[Mapping], fs_hz: list[float],
@@ -609,13 +615,7 @@ def read_tables(paths: Iterable[Path]):
     tables = []
     for p in sorted(paths):
         tables.append(ipc.open_file(pa.py_buffer(Path(p).read_bytes())).read_all())
-    if not tables:
-        return None
-    if all(t.schema.equals(tables[0].schema) for t in tables):
-        table = pa.concat_tables(tables)
-    else:
-        table = pa.concat_tables(tables, promote_options="default")
-    return table.sort_by("scenario_id").combine_chunks()
+    return _concat_sorted(tables)
 
 
 def _part_index(path) -> tuple[np.ndarray, tuple, Any]:
