@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..simulation import band_limit_hz
 from ..storage import atomic_write_text, dumps, json_restore, write_parquet_atomic
 from . import writer as w
 from .sampler import param_column
@@ -57,13 +56,13 @@ def _uniform(values):
     return values.pop() if len(values) == 1 else None
 
 
-def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_keys, generation: dict,
-                channels, systems: int | None = None, feature_config: dict | None = None) -> dict:
+def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, planned, param_keys, generation: dict,
+                channels, feature_config: dict | None = None) -> dict:
     """Merge the chunk parts into the final files (idempotent; dataset.json last).
 
-    ``systems``: the number of distinct Systems of ``pairs`` when the caller knows it (else counted
-    from the recipes' fingerprints); ``feature_config``: the workers' feature configuration, if
-    any chunk ran (else this process's, :func:`faultgen.dataset.runner.feature_config_doc`).
+    ``planned``: the :class:`faultgen.dataset.runner.Planned` of every scenario;
+    ``feature_config``: the workers' feature configuration, if any chunk ran (else this
+    process's, :func:`faultgen.dataset.runner.feature_config_doc`).
     Returns the dataset description (the content of ``dataset.json``).
     """
     import pyarrow as pa
@@ -74,7 +73,7 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
     from .datacard import render_datacard
     from .runner import feature_config_doc
 
-    n = len(pairs)
+    n = len(planned)
     chunks = plan_doc["chunks"]
     missing = [k for k in range(len(chunks)) if not dd.chunk_scenarios(k).exists()]
     if missing:
@@ -111,10 +110,10 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
         opts = dict(w.FEATURES_PARQUET_OPTIONS)
         write_parquet_atomic(feats, dd.root / "features.parquet", **opts)
         feature_names = [c for c in feats.column_names if c != "scenario_id" and c not in w.LABEL_COLUMNS]
-    recipes = [r for _, r in pairs]
-    fs = _uniform(r["simulation.fs_hz"] for r in recipes)
-    duration = _uniform(r["simulation.duration_s"] for r in recipes)
-    simulated = simulated_channels(recipes[0])
+    facts = [p.facts for p in planned]
+    fs = _uniform(f["fs_hz"] for f in facts)
+    duration = _uniform(f["duration_s"] for f in facts)
+    simulated = simulated_channels(base.with_overrides(planned[0].scenario.overrides)) if planned else []
     stored = w.stored_channels(output["channels"], simulated) if output["signals"] else []
     if channels and output["signals"]:
         stored = list(channels)
@@ -129,12 +128,11 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, pairs, param_k
         "sampling": recipe.to_dict()["sampling"],
         "fs_hz": fs,
         "duration_s": duration,
-        "settle_s": _uniform(r["simulation.settle_s"] for r in recipes),
+        "settle_s": _uniform(f["settle_s"] for f in facts),
         "n_samples": None if fs is None or duration is None else int(round(fs * duration)),
-        "band_limit_hz": _uniform(band_limit_hz(r) for r in recipes),
-        "teeth": _uniform(tuple(next(iter(r.section("meshes").values()))["teeth"]) if r.section("meshes")
-                          else None for r in recipes),
-        "systems": systems if systems is not None else len({r.system_fingerprint() for r in recipes}),
+        "band_limit_hz": _uniform(f["band_limit_hz"] for f in facts),
+        "teeth": _uniform(f["teeth"] for f in facts),
+        "systems": len({p.fingerprint for p in planned}),
         "channels": w.channel_units(stored),
         "output": {"signals": bool(output["signals"]), "channels_selection": output["channels"],
                    "sample_type": output["sample_type"] if output["signals"] else None,

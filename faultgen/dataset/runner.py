@@ -24,12 +24,12 @@ import sys
 import time
 from collections import Counter
 from datetime import datetime, timezone
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Mapping, NamedTuple
 
 from ..errors import InputError
 from ..storage import dumps
 from . import writer as w
-from .sampler import Scenario, plan_scenarios
+from .sampler import Scenario, iter_plan
 
 __all__ = ["generate", "run_chunk", "chunk_plan", "DEFAULT_MAX_CHUNK", "MAX_CHUNK_BYTES"]
 
@@ -189,26 +189,49 @@ def _bytes_per_scenario(recipe) -> int:
     return width * n * len(w.stored_channels(recipe["output.channels"], simulated_channels(recipe))) + features
 
 
-def chunk_plan(pairs, chunk_size: int | None = None, fingerprints: list[str] | None = None
-               ) -> tuple[list[list[int]], int]:
+class Planned(NamedTuple):
+    """What the generating process keeps of one scenario: the recipe itself (~14 KB resolved) is
+    rebuilt from ``scenario.overrides`` by the worker, so the plan stays small at any size."""
+
+    scenario: Scenario
+    labels: dict          #: :func:`faultgen.simulation.scenario_labels`
+    fingerprint: str      #: the System's fingerprint (scenarios of one System share a chunk)
+    chunk_bytes: int      #: :func:`_bytes_per_scenario`
+    facts: dict           #: fs_hz, duration_s, settle_s, band_limit_hz, teeth (the data card's)
+
+
+def _planned(scenario: Scenario, r) -> Planned:
+    from ..simulation import band_limit_hz, scenario_labels
+
+    meshes = r.section("meshes")
+    facts = {"fs_hz": r["simulation.fs_hz"], "duration_s": r["simulation.duration_s"],
+             "settle_s": r["simulation.settle_s"], "band_limit_hz": band_limit_hz(r),
+             "teeth": tuple(next(iter(meshes.values()))["teeth"]) if meshes else None}
+    return Planned(scenario, scenario_labels(r), r.system_fingerprint(), _bytes_per_scenario(r), facts)
+
+
+def plan(recipe) -> tuple[Any, list[Planned]]:
+    """The base recipe and every scenario's :class:`Planned` (each recipe validated, then dropped)."""
+    base, pairs = iter_plan(recipe)
+    return base, [_planned(s, r) for s, r in pairs]
+
+
+def chunk_plan(planned: list[Planned], chunk_size: int | None = None) -> tuple[list[list[int]], int]:
     """Group scenarios by System, cut the groups into chunks.
 
-    ``fingerprints``: the :meth:`Recipe.system_fingerprint` of every pair's recipe, if the
-    caller has them. Returns ``(chunks, chunk_size)``: lists of scenario ids, groups in the
-    order of their first scenario, ids ascending within a chunk.
+    Returns ``(chunks, chunk_size)``: lists of scenario ids, groups in the order of their first
+    scenario, ids ascending within a chunk.
     """
-    n = len(pairs)
+    n = len(planned)
     if chunk_size is None:
-        largest = max((_bytes_per_scenario(r) for _, r in pairs), default=1)
+        largest = max((p.chunk_bytes for p in planned), default=1)
         chunk_size = min(DEFAULT_MAX_CHUNK, max(DEFAULT_MIN_CHUNK, math.ceil(n / TARGET_CHUNKS)))
         chunk_size = max(1, min(chunk_size, MAX_CHUNK_BYTES // max(1, largest)))
     if not isinstance(chunk_size, int) or chunk_size < 1:
         raise InputError(f"generate: chunk_size = {chunk_size!r}: allowed an integer >= 1")
-    if fingerprints is None:
-        fingerprints = [r.system_fingerprint() for _, r in pairs]
     groups: dict[str, list[int]] = {}
-    for (s, _), fp in zip(pairs, fingerprints):
-        groups.setdefault(fp, []).append(s.scenario_id)
+    for p in planned:
+        groups.setdefault(p.fingerprint, []).append(p.scenario.scenario_id)
     chunks = []
     for ids in groups.values():
         for i in range(0, len(ids), chunk_size):
@@ -481,8 +504,8 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
     # loky workers started before the plan is made, so that they import while this process plans
     executor = _early_workers(recipe, jobs, backend, chunk_size)
     try:
-        base, pairs = plan_scenarios(recipe)
-        scenarios = [s for s, _ in pairs]
+        base, planned = plan(recipe)
+        scenarios = [p.scenario for p in planned]
         from ..simulation import simulated_channels
 
         # a pattern matching nothing: refused now
@@ -491,8 +514,7 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
         old_plan = dd.read_plan() if resume else None
         if old_plan is not None and chunk_size is None:
             chunk_size = old_plan.get("chunk_size")
-        fingerprints = [r.system_fingerprint() for _, r in pairs]
-        chunks, chunk_size = chunk_plan(pairs, chunk_size, fingerprints)
+        chunks, chunk_size = chunk_plan(planned, chunk_size)
         plan_doc = {
             "schema_version": w.DATASET_SCHEMA_VERSION,
             "recipe_fingerprint": recipe.fingerprint(),
@@ -524,13 +546,12 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
     plan_doc = dd.read_plan() or plan_doc  # keep the creation time of the first attempt
     dd.remove_temporaries()
     done = dd.done_chunks() & set(range(len(chunks)))
-    by_id = {s.scenario_id: (s, r) for s, r in pairs}
+    by_id = {p.scenario.scenario_id: p for p in planned}
     base_dict = base.to_dict()
-    tasks = [(base_dict, k, [(sid, dict(by_id[sid][0].overrides)) for sid in ids])
+    tasks = [(base_dict, k, [(sid, dict(by_id[sid].scenario.overrides)) for sid in ids])
              for k, ids in enumerate(chunks) if k not in done]
     param_keys = _param_keys(scenarios)
     param_kinds = _param_kinds(param_keys)
-    from ..simulation import scenario_labels
 
     n_done = sum(len(chunks[k]) for k in done)
     bar = _progress(len(scenarios), n_done, quiet)
@@ -546,8 +567,9 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
             k = res["chunk"]
             rows = []
             for sid, status, error, retried in res["status"]:
-                s, r = by_id[sid]
-                rows.append({"scenario_id": sid, "labels": scenario_labels(r), "params": s.params,
+                p = by_id[sid]
+                s = p.scenario
+                rows.append({"scenario_id": sid, "labels": p.labels, "params": s.params,
                              "seed": s.seed, "status": status, "error": error, "retried_steps": retried})
             table = w.scenarios_table(rows, param_keys, param_kinds)
             dd.write_chunk(k, w.table_to_ipc_bytes(table), res["features"], res["signals"])
@@ -569,8 +591,8 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
                   "encode_time_s": timing["encode_s"]}
     from .reader import consolidate
 
-    info = consolidate(dd, plan_doc, recipe, base, pairs, param_keys, generation, channels,
-                       systems=len(set(fingerprints)), feature_config=feature_config)
+    info = consolidate(dd, plan_doc, recipe, base, planned, param_keys, generation, channels,
+                       feature_config=feature_config)
     wall = time.perf_counter() - t_start
     counts = info["counts"]
     workers = "in this process" if backend == "loky" and (jobs == 1 or len(tasks) <= 1) else \

@@ -69,7 +69,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["Scenario", "sample_scenarios", "plan_scenarios", "scenario_recipe", "validate_space",
+__all__ = ["Scenario", "sample_scenarios", "plan_scenarios", "iter_plan", "scenario_recipe", "validate_space",
            "param_column", "FAULT_TYPES", "MAX_SCENARIOS"]
 
 FAULT_TYPES = ("none", "inner", "outer", "ball")
@@ -538,6 +538,15 @@ def sample_scenarios(recipe) -> list[Scenario]:
     return scenarios
 
 
+def iter_plan(recipe):
+    """:func:`plan_scenarios` as a generator: ``(base, iterator of (Scenario, Recipe))``, so that a
+    caller can keep what it needs of each recipe and drop the recipe (the scenarios are drawn
+    first, as a whole: the sampling design does not change)."""
+    base = _base_recipe(recipe.to_dict())
+    scenarios = sample_scenarios(recipe)
+    return base, ((s, scenario_recipe(base, s)) for s in scenarios)
+
+
 def plan_scenarios(recipe):
     """The scenarios of :func:`sample_scenarios` with the recipe of each.
 
@@ -548,11 +557,8 @@ def plan_scenarios(recipe):
     pairs : list of (Scenario, Recipe)
         Each scenario and its validated recipe (``base.with_overrides(scenario.overrides)``).
     """
-    base = _base_recipe(recipe.to_dict())
-    pairs = []
-    for s in sample_scenarios(recipe):
-        pairs.append((s, scenario_recipe(base, s)))
-    return base, pairs
+    base, pairs = iter_plan(recipe)
+    return base, list(pairs)
 
 
 def scenario_recipe(base, scenario: Scenario):
