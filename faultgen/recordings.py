@@ -112,15 +112,21 @@ class Recording:
 
 
 # --------------------------------------------------------------------------- checks
-def _positive(flag: str, value) -> float | None:
-    if value is None:
-        return None
+def _as_positive(value) -> float | None:
+    """``value`` as a finite number > 0, or None if it is not one."""
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"--{flag} {value!r}: allowed a number > 0") from None
-    if not (math.isfinite(v) and v > 0):
-        raise InputError(f"--{flag} {value}: allowed a number > 0")
+        return None
+    return v if math.isfinite(v) and v > 0 else None
+
+
+def _positive(flag: str, value) -> float | None:
+    if value is None:
+        return None
+    v = _as_positive(value)
+    if v is None:
+        raise InputError(f"--{flag} {value!r}: allowed a number > 0")
     return v
 
 
@@ -146,11 +152,8 @@ def _resolve(rid: str, key: str, flag: str, stored, given: float | None) -> floa
             raise InputError(f"recording {rid}: no {key} in the input and no --{flag} given; "
                              f"give --{flag} (a number > 0)")
         return given
-    try:
-        v = float(stored)
-    except (TypeError, ValueError):
-        raise InputError(f"recording {rid}: {key} {stored!r}: allowed a number > 0") from None
-    if not (math.isfinite(v) and v > 0):
+    v = _as_positive(stored)
+    if v is None:
         raise InputError(f"recording {rid}: {key} {stored!r}: allowed a number > 0")
     if given is not None and abs(given - v) > 1e-9 * max(abs(v), abs(given)):
         raise InputError(f"--{flag} {given:g}: recording {rid} states {key} = {v:g}; the input's value wins, "

@@ -106,6 +106,13 @@ class BearingSite:
             t[i, d] -= 1.0
         return t
 
+    def relative(self, q: np.ndarray) -> np.ndarray:
+        """The bearing coordinates ``T q`` of a global displacement q (5,), without forming T."""
+        y = q[list(self.dofs)].copy()
+        for k, d in enumerate(self.housing_dofs):
+            y[k] -= q[d]
+        return np.ascontiguousarray(y)
+
 
 @dataclass(frozen=True)
 class MeshSite:
@@ -564,11 +571,8 @@ def bearing_forces(system: System, q: np.ndarray, cage_angles_rad=None, with_sti
     for i, site in enumerate(system.bearings):
         z = site.geometry.ball_count
         c, s = ball_angles(site, cage_angles_rad[i])
-        y = q[list(site.dofs)].copy()
-        for k, d in enumerate(site.housing_dofs):
-            y[k] -= q[d]
         d0, a0, ri, ai = bearing_kernel_args(site)
-        brg.ball_contact_forces(np.ascontiguousarray(y), c, s, np.zeros((5, z)), d0, a0, ri, ai,
+        brg.ball_contact_forces(site.relative(q), c, s, np.zeros((5, z)), d0, a0, ri, ai,
                                 float(site.hand), site.preload_m, site.radial_clearance_m,
                                 site.hertz_constant_n_m1p5, forces[i], stiff[i], with_stiffness)
     return forces, stiff
@@ -581,11 +585,7 @@ def static_ball_loads_n(system: System, index: int) -> np.ndarray:
     ball at its angle), its magnitude.
     """
     site = system.bearings[index]
-    q = system.static.displacement_m
-    y = q[list(site.dofs)].copy()
-    for k, d in enumerate(site.housing_dofs):
-        y[k] -= q[d]
-    y = np.ascontiguousarray(y)
+    y = site.relative(system.static.displacement_m)
     d0, a0, ri, ai = bearing_kernel_args(site)
     c, s = ball_angles(site)
     out = np.empty(c.size)

@@ -214,7 +214,6 @@ class _StepPart(NamedTuple):
     dt_f: float
     damping_f: np.ndarray
     d_inv_f: np.ndarray
-    u_f: np.ndarray
     ut_f: np.ndarray
     p_f: np.ndarray
     to_fine: np.ndarray
@@ -238,7 +237,7 @@ def _step_part(system: sysmod.System, sp: _SystemPart, dt: float, k: int, dampin
         dt=float(dt), damping=np.ascontiguousarray(damping), d_inv=np.ascontiguousarray(d_inv), u=u,
         ut=np.ascontiguousarray(u.T), p=p, pm=np.ascontiguousarray(pm), ua=ua, shapes_g=shapes_g,
         taps=anti_alias_filter(k), sub_k=sub_k if sub_k > 1 else 0, dt_f=float(dt_f),
-        damping_f=np.ascontiguousarray(damping_f), d_inv_f=np.ascontiguousarray(d_inv_f), u_f=u_f,
+        damping_f=np.ascontiguousarray(damping_f), d_inv_f=np.ascontiguousarray(d_inv_f),
         ut_f=np.ascontiguousarray(u_f.T), p_f=p_f, to_fine=np.sqrt(gain / gain_f))
 
 
@@ -420,7 +419,7 @@ def prepare(system: sysmod.System, recipe: Recipe, faults: FaultInputs,
         tol=float(sim["newton_tolerance_m"]), residual_tol=float(sim["newton_residual_tolerance_m"]),
         max_iter=int(sim["max_newton_iterations"]),
         reuse_tangent=True, refresh_ratio=REFRESH_RATIO, taps=st.taps, steps_per_sample=int(k), first_out_step=0,
-        sub_k=st.sub_k, dt_f=st.dt_f, damping_f=st.damping_f, d_inv_f=st.d_inv_f, u_f=st.u_f, ut_f=st.ut_f,
+        sub_k=st.sub_k, dt_f=st.dt_f, damping_f=st.damping_f, d_inv_f=st.d_inv_f, ut_f=st.ut_f,
         p_f=st.p_f, to_fine=st.to_fine)
     return model, layout
 

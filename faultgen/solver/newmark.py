@@ -116,7 +116,6 @@ class KernelModel(NamedTuple):
     dt_f: float
     damping_f: np.ndarray
     d_inv_f: np.ndarray
-    u_f: np.ndarray
     ut_f: np.ndarray
     p_f: np.ndarray
     to_fine: np.ndarray         #: (m,) sqrt(g / g_f), the ratio of the prewarp gains
@@ -234,15 +233,31 @@ def _matvec(a, x, out):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _bearing_share(p, ph, hg, rg, out):
-    """out = ph − P[:, rg] hg: of ph = P h, the part of the bearing coordinates of h (the first rg),
-    given the mesh coordinate hg = h[rg] (rg = r: no mesh, out = ph)."""
+def _bearing_share(p, ph, h, rg, out):
+    """out = ph − P[:, rg] h[rg]: of ph = P h, the part of the bearing coordinates of h (the first
+    rg; rg = r: no mesh, out = ph)."""
     if rg < ph.shape[0]:
+        hg = h[rg]
         for k in range(ph.shape[0]):
             out[k] = ph[k] - p[k, rg] * hg
     else:
         for k in range(ph.shape[0]):
             out[k] = ph[k]
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def _constant_history(p, v, rg, h_hist, ph_hist, ph):
+    """The predictor's history at rest at v: the three rows of h_hist = v, those of ph_hist the
+    bearing share of P v (ph: scratch, left = P v)."""
+    for k in range(v.shape[0]):
+        h_hist[0, k] = v[k]
+        h_hist[1, k] = v[k]
+        h_hist[2, k] = v[k]
+    _matvec(p, v, ph)
+    _bearing_share(p, ph, v, rg, ph_hist[0])
+    for k in range(v.shape[0]):
+        ph_hist[1, k] = ph_hist[0, k]
+        ph_hist[2, k] = ph_hist[0, k]
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -541,7 +556,7 @@ def integrate(n_steps, step0, model, state, out):
     ph_hist_f = _borrow(ph_hist_f_own)
     for row in range(3):
         _matvec(p_c, h_hist_c[row], ph)
-        _bearing_share(p_c, ph, h_hist_c[row, rg] if n_mesh else 0.0, rg, ph_hist_c[row])
+        _bearing_share(p_c, ph, h_hist_c[row], rg, ph_hist_c[row])
     jinv_f_own = np.empty((r, r))
     jinv_f = _borrow(jinv_f_own)
     factored_f_own = np.zeros(1, np.int64)
@@ -687,7 +702,7 @@ def integrate(n_steps, step0, model, state, out):
                     h_hist[0, k] = h[k]
                     ph_hist[2, k] = ph_hist[1, k]
                     ph_hist[1, k] = ph_hist[0, k]
-                _bearing_share(p, ph, h[rg] if n_mesh else 0.0, rg, ph_hist[0])
+                _bearing_share(p, ph, h, rg, ph_hist[0])
                 # modal update with the converged nonlinear terms
                 # U h by columns (axpy over the m modes: no reductions of r-long rows)
                 for i in range(m):
@@ -712,14 +727,7 @@ def integrate(n_steps, step0, model, state, out):
                     eta[i] *= to_fine[i]
                     deta[i] *= to_fine[i]
                     ddeta[i] *= to_fine[i]
-                for k in range(r):
-                    for row in range(3):
-                        h_hist_f[row, k] = h_hist_c[0, k]
-                _matvec(p_fc, h_hist_f[0], ph)
-                _bearing_share(p_fc, ph, h_hist_f[0, rg] if n_mesh else 0.0, rg, ph_hist_f[0])
-                for k in range(r):
-                    ph_hist_f[1, k] = ph_hist_f[0, k]
-                    ph_hist_f[2, k] = ph_hist_f[0, k]
+                _constant_history(p_fc, h_hist_c[0], rg, h_hist_f, ph_hist_f, ph)
                 factored_f[0] = 0
                 attempt = 1
                 continue
@@ -730,14 +738,7 @@ def integrate(n_steps, step0, model, state, out):
                     deta[i] *= back[i]
                     ddeta[i] *= back[i]
                 if status == OK:
-                    for k in range(r):
-                        for row in range(3):
-                            h_hist_c[row, k] = h[k]
-                    _matvec(p_c, h_hist_c[0], ph)
-                    _bearing_share(p_c, ph, h_hist_c[0, rg] if n_mesh else 0.0, rg, ph_hist_c[0])
-                    for k in range(r):
-                        ph_hist_c[1, k] = ph_hist_c[0, k]
-                        ph_hist_c[2, k] = ph_hist_c[0, k]
+                    _constant_history(p_c, h, rg, h_hist_c, ph_hist_c, ph)
                 factored_c[0] = 0
                 break
             attempt += 1

@@ -49,7 +49,7 @@ def modal_args(omega, zeta, dt, force_amplitude=0.0, force_hz=1.0, record_gain=N
         mesh_shape=1.0 + np.cos(2 * np.pi * tau), k_mean=float(k_mean), static_mesh=DELTA_S,
         rot_rate=np.zeros(0), rot_cos=np.zeros((0, m)), rot_sin=np.zeros((0, m)), tol=1e-14, residual_tol=1.0, max_iter=20,
         reuse_tangent=True, refresh_ratio=modal.REFRESH_RATIO, taps=np.ones(1), steps_per_sample=1,
-        first_out_step=1, sub_k=0, dt_f=dt, damping_f=damping, d_inv_f=d_inv, u_f=u, ut_f=np.ascontiguousarray(u.T),
+        first_out_step=1, sub_k=0, dt_f=dt, damping_f=damping, d_inv_f=d_inv, ut_f=np.ascontiguousarray(u.T),
         p_f=np.ascontiguousarray(u.T @ (d_inv[:, None] * u)), to_fine=np.ones(m))
 
 
