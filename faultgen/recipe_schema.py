@@ -376,6 +376,14 @@ COMPONENTS["sensors"] = {
     "background_density_m_s2_rthz": Key("float", 0.0, "a number >= 0", _nonneg,
                                         doc="broadband machine vibration at the housing (independent of the fault), "
                                             "(m/s^2)/sqrt(Hz), coloured by the transfer path"),
+    "background_lowfreq_density_m_s2_rthz": Key(
+        "float", 0.0, "a number >= 0", _nonneg,
+        doc="low-frequency random machine vibration at the housing, (m/s^2)/sqrt(Hz) below the corner, falling as "
+            "(corner/f)^order above it (faultgen/model/background.py; 0.01 with a 1 kHz corner: 0.5 mm/s, 0.034 g)"),
+    "background_lowfreq_corner_hz": Key("float", 1000.0, "a number in (0, 100000]", lambda x: 0 < x <= 1e5,
+                                        doc="corner of the low-frequency background, Hz"),
+    "background_lowfreq_order": Key("int", 2, "an integer in [1, 4]", lambda x: 1 <= x <= 4,
+                                    doc="roll-off of the low-frequency background above its corner (Butterworth order)"),
     # the discrete background at the housing (faultgen/model/background.py), independent of the fault
     "background_shaft_m_s2": Key("float", 0.0, "a number >= 0", _nonneg,
                                  doc="RMS of the 1x shaft harmonic at the housing, m/s^2 (the k-th: / k)"),

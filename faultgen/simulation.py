@@ -178,9 +178,7 @@ def _sensor_chains(recipe: Recipe, settle_s: float) -> list[_SensorChain]:
                             lowpass_hz=optional["lowpass_hz"], lowpass_order=sn["lowpass_order"],
                             noise_density_m_s2_rthz=sn["noise_density_m_s2_rthz"], oversample=factor)
         warm = min(path.settling_time_s(), _MAX_PRE_ROLL_S, settle_s)
-        background = Background(**{k: sn[f"background_{k}"] for k in (
-            "density_m_s2_rthz", "shaft_m_s2", "shaft_harmonics", "tones", "tone_m_s2", "knock_rate_hz",
-            "knock_m_s2", "knock_duration_s")})
+        background = Background.from_keys(sn)
         shaft_hz = recipe["operating.input_speed_hz"] * ratios[bearings[sn["bearing"]]["shaft"]]
         chains.append(_SensorChain(name, sn["bearing"], math.radians(sn["direction_deg"]), path, acc,
                                    background, float(shaft_hz), int(math.ceil(warm * fs))))
@@ -190,7 +188,7 @@ def _sensor_chains(recipe: Recipe, settle_s: float) -> list[_SensorChain]:
 def _sensor_signals(chains: list[_SensorChain], record: modal.Record, layout: modal.OutputLayout, pre: int,
                     seed: np.random.SeedSequence) -> dict:
     """``<sensor>_acc_m_s2`` (or ``_acc_g``): the housing acceleration along the sensor axis, plus the
-    optional background at the housing (:mod:`faultgen.model.background`: broadband, shaft harmonics,
+    optional background at the housing (:mod:`faultgen.model.background`: broadband, low-frequency, shaft harmonics,
     tones, knocks), through the transfer path and the accelerometer, plus its noise floor. The noise
     streams are children of ``seed`` (three per sensor, in recipe order: sensor noise, broadband
     background, discrete background): they never depend on the signal or the label."""
@@ -204,7 +202,7 @@ def _sensor_signals(chains: list[_SensorChain], record: modal.Record, layout: mo
         h = layout.housings.index(chain.bearing)
         acc = record.acceleration[:, nb + h, :]
         a = math.cos(chain.direction_rad) * acc[:, 0] + math.sin(chain.direction_rad) * acc[:, 1]
-        if chain.background.density_m_s2_rthz > 0 or chain.background.discrete:
+        if chain.background.present:
             a = a + background_acceleration(a.size, chain.path.fs_hz, chain.shaft_hz, chain.background,
                                             rng_background, rng_discrete)
         y = sensor_channel(a, chain.path, chain.accelerometer, rng_noise)

@@ -17,7 +17,7 @@ from faultgen.simulation import band_limit_hz
 
 CHANNELS = ("de_housing_ay_m_s2", "de_ay_m_s2", "de_radial_force_n", "de_acc_g")
 QUIET = {"sensors.DE.noise_density_m_s2_rthz": 0.0, "sensors.DE.background_density_m_s2_rthz": 0.0,
-         "fault.type": "inner", "fault.size_m": 3.556e-4}
+         "sensors.DE.background_lowfreq_density_m_s2_rthz": 0.0, "fault.type": "inner", "fault.size_m": 3.556e-4}
 
 
 def run(fs_hz, duration_s, **sets):
@@ -80,7 +80,7 @@ def test_the_sensor_noise_floor_does_not_depend_on_the_fault(extra):
         noisy = faultgen.simulate(faultgen.load_recipe("cwru", sets)).channels["de_acc_g"].astype(float)
         quiet = faultgen.simulate(faultgen.load_recipe("cwru", {**sets, **{
             "sensors.DE.noise_density_m_s2_rthz": 0.0, "sensors.DE.background_density_m_s2_rthz": 0.0,
-            "sensors.DE.background_shaft_m_s2": 0.0, "sensors.DE.background_tone_m_s2": 0.0,
+            "sensors.DE.background_lowfreq_density_m_s2_rthz": 0.0, "sensors.DE.background_shaft_m_s2": 0.0, "sensors.DE.background_tone_m_s2": 0.0,
             "sensors.DE.background_knock_m_s2": 0.0}}))
         return noisy - quiet.channels["de_acc_g"].astype(float)
 
@@ -88,6 +88,36 @@ def test_the_sensor_noise_floor_does_not_depend_on_the_fault(extra):
     assert np.std(healthy) > 0
     # the background goes through the (linear) transfer path, the sensor noise is added after it
     np.testing.assert_allclose(faulty, healthy, atol=1e-6 * np.abs(healthy).max() + 2e-7)
+
+
+def test_the_cwru_sensor_channel_is_read_in_a_resonance_band_as_envelope_analysis_assumes():
+    """Issue "The sensor", done-when: on recipes/cwru.toml with an inner-race pit of 0.007 in at 12 kHz, the
+    fast kurtogram (Antoni 2007) of the sensor channel picks a band above the machine's low-frequency
+    background that holds one of the configured path resonances, the envelope spectrum of that band shows
+    BPFI (textbook kinematics, within the 2 % slip window) at >= 10x its median level, and 2-5.5 kHz holds
+    a share of the power of the order of the real drive-end records' 82-94 %."""
+    import scipy.signal
+
+    from faultgen.features.envelope import envelope_spectrum, fast_kurtogram
+    from faultgen.model.kinematics import machine_frequencies
+
+    r = faultgen.load_recipe("cwru", {"fault.type": "inner", "fault.size_m": 0.007 * 0.0254,
+                                      "simulation.duration_s": 2.0})
+    s = faultgen.simulate(r)
+    x = s.channels["de_acc_g"].astype(float)
+    band = fast_kurtogram(x, s.fs_hz).band_hz
+    resonances = r["sensors.DE.resonances_hz"]
+    assert band[0] >= r["sensors.DE.background_lowfreq_corner_hz"], band
+    assert band[1] - band[0] <= 0.5 * s.fs_hz / 2 + 1.0, band
+    assert any(band[0] <= f <= band[1] for f in resonances), (band, resonances)
+    bpfi = machine_frequencies(r)["bearings"]["DE"]["ball_pass_inner_hz"]
+    es, _, _ = envelope_spectrum(x, s.fs_hz, band)
+    f, a = es.frequency_hz, es.amplitude
+    line = a[np.abs(f - bpfi) <= 0.02 * bpfi].max()
+    assert line >= 10.0 * np.median(a[(f > 0) & (f <= 4 * bpfi)])
+    fw, p = scipy.signal.welch(x, s.fs_hz, nperseg=1024)
+    share = p[(fw >= 2000.0) & (fw <= 5500.0)].sum() / p.sum()
+    assert 0.7 <= share <= 0.97, share
 
 
 @pytest.mark.parametrize("sets, message", [

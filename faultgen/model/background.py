@@ -2,7 +2,10 @@
 
 A real accelerometer on a healthy machine records more than its own noise floor: the
 machine's broadband vibration (electromagnetic forces, the fan, the coupling, the
-flow), discrete components at the shaft harmonics (residual unbalance, misalignment,
+flow), most of it below the structure's first resonances (ISO 10816-1 rates machine
+vibration in 10-1000 Hz for that reason [3]_, and envelope analysis demodulates a
+resonance band because the bearing's impacts dominate there while this vibration masks
+them at low frequency [2]_, [4]_), discrete components at the shaft harmonics (residual unbalance, misalignment,
 looseness: ``k fr`` with a falling spectrum [1]_), tones of other sources at
 frequencies unrelated to the bearing (the supply and its harmonics, neighbouring
 machines, gear meshes elsewhere [1]_), and occasional knocks (loose parts, a coupling
@@ -22,6 +25,15 @@ Components (all optional, zero by default)
 ``density_m_s2_rthz``
     White broadband acceleration, one-sided density ((m/s²)/√Hz), as
     :func:`faultgen.model.accelerometer.noise_floor`.
+``lowfreq_density_m_s2_rthz``, ``lowfreq_corner_hz``, ``lowfreq_order``
+    Low-frequency random vibration of the machine: one-sided density
+    ``D(f) = D0 / sqrt(1 + (f/fc)^(2n))`` ((m/s²)/√Hz; flat ``D0`` below the corner
+    ``fc``, falling as ``(fc/f)^n`` above it: the spectrum of an order-``n`` Butterworth
+    low-pass applied to white noise), :func:`lowfreq_noise`. Its variance is
+    ``D0² fc π / (2n sin(π/(2n)))`` when ``fc ≪ fs/2``, its RMS velocity above ``f1 ≪ fc``
+    about ``D0 / (2π sqrt(f1))``. Typical on a healthy small machine: the RMS velocity in
+    10-1000 Hz within ISO 10816-1 class I zone A (below 0.71 mm/s) [3]_; ``D0 = 0.01``,
+    ``fc = 1 kHz``, ``n = 2`` give 0.5 mm/s and 0.034 g RMS [E].
 ``shaft_m_s2``, ``shaft_harmonics``
     Harmonics ``k fr`` (``k = 1 .. shaft_harmonics``) of the shaft carrying the bearing,
     the ``k``-th of RMS ``shaft_m_s2 / k``, random phases. Typical on a small motor's
@@ -41,20 +53,28 @@ References
    (sources of machine vibration: unbalance and misalignment at shaft harmonics,
    electrical and other discrete frequencies).
 .. [2] R. B. Randall, J. Antoni, "Rolling element bearing diagnostics — a tutorial",
-   Mechanical Systems and Signal Processing 25 (2011) 485-520, section 3 (impulsive
-   interference that the kurtogram and envelope analysis must tell from bearing
-   impacts).
+   Mechanical Systems and Signal Processing 25 (2011) 485-520, sections 1 and 3
+   (bearing signals masked at low frequency by other machine vibration, hence the
+   demodulation of a high-frequency resonance band; impulsive interference that the
+   kurtogram and envelope analysis must tell from bearing impacts).
+.. [3] ISO 10816-1:1995, *Mechanical vibration — Evaluation of machine vibration by
+   measurements on non-rotating parts — Part 1: General guidelines*: broadband RMS
+   velocity over 10-1000 Hz; class I (small machines, up to 15 kW) zone A/B boundary
+   0.71 mm/s, B/C 1.8 mm/s, C/D 4.5 mm/s.
+.. [4] P. D. McFadden, J. D. Smith, "Vibration monitoring of rolling element bearings
+   by the high-frequency resonance technique — a review", Tribology International 17
+   (1984) 3-10.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from .accelerometer import noise_floor
 
-__all__ = ["Background", "background_acceleration", "TONE_LOW_HZ", "TONE_HIGH_FRACTION", "KNOCK_LOG_SIGMA"]
+__all__ = ["Background", "background_acceleration", "lowfreq_noise", "lowfreq_variance", "TONE_LOW_HZ", "TONE_HIGH_FRACTION", "KNOCK_LOG_SIGMA"]
 
 #: Lowest frequency of a foreign tone, Hz.
 TONE_LOW_HZ = 10.0
@@ -69,6 +89,9 @@ class Background:
     """The background components of one housing (module docstring; SI units)."""
 
     density_m_s2_rthz: float = 0.0
+    lowfreq_density_m_s2_rthz: float = 0.0
+    lowfreq_corner_hz: float = 1000.0
+    lowfreq_order: int = 2
     shaft_m_s2: float = 0.0
     shaft_harmonics: int = 0
     tones: int = 0
@@ -77,11 +100,54 @@ class Background:
     knock_m_s2: float = 0.0
     knock_duration_s: float = 2e-4
 
+    @classmethod
+    def from_keys(cls, keys) -> "Background":
+        """From a ``[sensors.NAME]`` table: the value of ``background_<field>`` for every field."""
+        return cls(**{f.name: keys[f"background_{f.name}"] for f in fields(cls)})
+
+    @property
+    def present(self) -> bool:
+        """True when any component is present."""
+        return self.density_m_s2_rthz > 0 or self.lowfreq_density_m_s2_rthz > 0 or self.discrete
+
     @property
     def discrete(self) -> bool:
         """True when a shaft harmonic, a tone or a knock is present."""
         return (self.shaft_m_s2 > 0 and self.shaft_harmonics > 0) or (self.tones > 0 and self.tone_m_s2 > 0) \
             or (self.knock_rate_hz > 0 and self.knock_m_s2 > 0)
+
+
+def lowfreq_variance(density_m_s2_rthz: float, corner_hz: float, order: int, fs_hz: float) -> float:
+    """Variance (m²/s⁴) of :func:`lowfreq_noise`: ``D0² ∫_0^{fs/2} df / (1 + (f/fc)^(2n))``.
+
+    Numerically integrated (:func:`scipy.integrate.quad`); for ``fc ≪ fs/2`` it tends to the
+    closed form ``D0² fc π / (2n sin(π/(2n)))`` (the integral over ``[0, ∞)``).
+    """
+    from scipy.integrate import quad
+
+    x_max = 0.5 * fs_hz / corner_hz
+    val, _ = quad(lambda x: 1.0 / (1.0 + x ** (2 * order)), 0.0, x_max, limit=200)
+    return density_m_s2_rthz ** 2 * corner_hz * val
+
+
+def lowfreq_noise(n_samples: int, fs_hz: float, density_m_s2_rthz: float, corner_hz: float, order: int,
+                  rng: np.random.Generator) -> np.ndarray:
+    """Gaussian noise of one-sided density ``D0 / sqrt(1 + (f/fc)^(2n))`` ((m/s²)/√Hz) at ``fs_hz``.
+
+    White noise of density ``D0`` (``n_samples`` standard normals from ``rng``, none when
+    ``D0 = 0``) shaped on its DFT grid by the magnitude of an order-``n`` Butterworth
+    low-pass at ``fc``: the density is exact at every DFT frequency (the noise is
+    circular, i.e. stationary over the record, like the white part), without the
+    frequency warping of a bilinear-transform filter near ``fs/2``.
+    """
+    if density_m_s2_rthz == 0.0:
+        return np.zeros(n_samples)
+    import scipy.fft
+
+    white = noise_floor(n_samples, fs_hz, density_m_s2_rthz, rng)
+    f = np.fft.rfftfreq(n_samples, 1.0 / fs_hz)
+    shape = 1.0 / np.sqrt(1.0 + (f / corner_hz) ** (2 * int(order)))
+    return scipy.fft.irfft(scipy.fft.rfft(white) * shape, n_samples)
 
 
 def _half_sine_train(n: int, fs_hz: float, times_s: np.ndarray, peaks: np.ndarray, duration_s: float) -> np.ndarray:
@@ -111,12 +177,17 @@ def background_acceleration(n_samples: int, fs_hz: float, shaft_hz: float, backg
         Speed of the shaft carrying the bearing, Hz (absolute value used).
     background : Background
     rng : numpy.random.Generator
-        Draws the broadband part (exactly ``n_samples`` normals when its density > 0).
+        Draws the broadband parts: ``n_samples`` normals for the white part when its
+        density > 0, then ``n_samples`` for the low-frequency part when its density > 0
+        (so adding the latter leaves the white part's bits unchanged).
     rng_discrete : numpy.random.Generator, optional
         Draws the shaft-harmonic phases, the tones and the knocks (required when any is
         present), so that adding them leaves the broadband part's bits unchanged.
     """
     out = noise_floor(n_samples, fs_hz, background.density_m_s2_rthz, rng)
+    if background.lowfreq_density_m_s2_rthz > 0:
+        out = out + lowfreq_noise(n_samples, fs_hz, background.lowfreq_density_m_s2_rthz,
+                                  background.lowfreq_corner_hz, background.lowfreq_order, rng)
     if not background.discrete:
         return out
     if rng_discrete is None:

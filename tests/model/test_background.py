@@ -75,3 +75,45 @@ def test_knocks_are_half_sines_at_a_poisson_rate():
     peak = x[first][np.argmax(np.abs(x[first]))]
     area = x[first].sum() / FS
     assert area == pytest.approx(2 * peak * 5e-4 / math.pi, rel=0.03)
+
+
+def test_lowfreq_part_has_the_butterworth_density_and_keeps_the_white_bits():
+    """Welch density against D0² / (1 + (f/fc)^(2n)) and the variance against its closed form
+    D0² fc π / (2n sin(π/(2n))) (the integral over [0, ∞), fc ≪ fs/2)."""
+    from scipy.signal import welch
+
+    from faultgen.model.background import lowfreq_variance
+
+    d0, fc = 0.01, 500.0
+    n = 20 * N
+    white = Background(density_m_s2_rthz=1e-3)
+    for order in (1, 2, 3):
+        bg = Background(density_m_s2_rthz=1e-3, lowfreq_density_m_s2_rthz=d0, lowfreq_corner_hz=fc,
+                        lowfreq_order=order)
+        x = background_acceleration(n, FS, 30.0, bg, *_rngs(order))
+        x_white = background_acceleration(n, FS, 30.0, white, *_rngs(order))
+        lf = x - x_white                        # the white part's bits are those of a white-only run
+        f, p = welch(lf, FS, nperseg=4096)
+        for f_hz in (100.0, 500.0, 1000.0, 2000.0):
+            i = int(np.argmin(np.abs(f - f_hz)))
+            expected = d0 ** 2 / (1.0 + (f[i] / fc) ** (2 * order))
+            assert p[i] == pytest.approx(expected, rel=0.15), (order, f_hz)
+        closed = d0 ** 2 * fc * math.pi / (2 * order * math.sin(math.pi / (2 * order)))
+        var = lowfreq_variance(d0, fc, order, FS)
+        if order == 1:                           # its tail beyond fs/2 counts: ∫_0^X dx / (1 + x²) = atan X
+            closed = d0 ** 2 * fc * math.atan(0.5 * FS / fc)
+        assert var == pytest.approx(closed, rel=1e-3 if order > 1 else 1e-9)
+        assert np.var(lf) == pytest.approx(var, rel=0.03)
+
+
+def test_lowfreq_velocity_of_the_typical_value():
+    """The documented typical value: D0 = 0.01 (m/s²)/√Hz, fc = 1 kHz, n = 2 is 0.5 mm/s RMS velocity in
+    10-1000 Hz (ISO 10816-1 class I zone A: below 0.71 mm/s) and 0.034 g RMS acceleration."""
+    from scipy.integrate import quad
+
+    from faultgen.model.background import lowfreq_variance
+
+    d0, fc = 0.01, 1000.0
+    v2, _ = quad(lambda f: d0 ** 2 / (1 + (f / fc) ** 4) / (2 * math.pi * f) ** 2, 10.0, 1000.0)
+    assert math.sqrt(v2) * 1e3 == pytest.approx(0.5, abs=0.02)
+    assert math.sqrt(lowfreq_variance(d0, fc, 2, FS)) / 9.80665 == pytest.approx(0.034, abs=0.001)
