@@ -351,7 +351,23 @@ def _early_workers(recipe, jobs: int, backend: str, chunk_size):
     return _start_workers(min(jobs, n_chunks))
 
 
-def _run_local(tasks: list[tuple], jobs: int, executor=None) -> Iterable[dict]:
+class _Tasks:
+    """The chunks' :func:`run_chunk` arguments ``(base, chunk_index, items)``, made as they are
+    handed out (a sequence of known length): the parent holds no copy of every scenario's
+    overrides besides its plan."""
+
+    def __init__(self, base: dict, chunks: list[tuple[int, list[int]]], by_id: Mapping[int, Planned]):
+        self.base, self.chunks, self.by_id = base, chunks, by_id
+
+    def __len__(self) -> int:
+        return len(self.chunks)
+
+    def __iter__(self):
+        for k, ids in self.chunks:
+            yield self.base, k, [(sid, dict(self.by_id[sid].scenario.overrides)) for sid in ids]
+
+
+def _run_local(tasks: _Tasks, jobs: int, executor=None) -> Iterable[dict]:
     """The chunks' results as they finish: in this process (one job or one chunk), else on loky
     workers (``executor``, or started now), at most ``2 jobs`` chunks handed out at a time (the
     memory of a few chunks). An exception, or closing the generator, stops the workers (as joblib
@@ -385,7 +401,7 @@ def _run_local(tasks: list[tuple], jobs: int, executor=None) -> Iterable[dict]:
         raise
 
 
-def _run_dask(tasks: list[tuple], jobs: int, scheduler, plan_hash: str) -> Iterable[dict]:
+def _run_dask(tasks: _Tasks, jobs: int, scheduler, plan_hash: str) -> Iterable[dict]:
     import logging
 
     distributed = _import_distributed()
@@ -548,8 +564,7 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
     done = dd.done_chunks() & set(range(len(chunks)))
     by_id = {p.scenario.scenario_id: p for p in planned}
     base_dict = base.to_dict()
-    tasks = [(base_dict, k, [(sid, dict(by_id[sid].scenario.overrides)) for sid in ids])
-             for k, ids in enumerate(chunks) if k not in done]
+    tasks = _Tasks(base_dict, [(k, ids) for k, ids in enumerate(chunks) if k not in done], by_id)
     param_keys = _param_keys(scenarios)
     param_kinds = _param_kinds(param_keys)
 

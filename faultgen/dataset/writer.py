@@ -618,8 +618,14 @@ def read_tables(paths: Iterable[Path]):
     return _concat_sorted(tables)
 
 
-def _part_index(path) -> tuple[np.ndarray, tuple, Any]:
-    """``(scenario ids, feature names, schema of the id and label columns)`` of a features part."""
+def _part_index(path) -> tuple[np.ndarray, Any, Any]:
+    """``(scenario ids, names key, schema of the id and label columns)`` of a features part.
+
+    The names key is the part's raw JSON of feature names (bytes; the parts of one run carry the
+    same bytes) or, for a part of an earlier version, the tuple of its feature column names.
+    :func:`write_features_parquet` keeps it per part and decodes each distinct key once (a list
+    of 3,380 names per part was ~0.2 MB of its index before).
+    """
     import pyarrow.ipc as ipc
 
     pa = _pa()
@@ -630,27 +636,45 @@ def _part_index(path) -> tuple[np.ndarray, tuple, Any]:
         ids = [to_numpy(reader.get_batch(i).column(0)) for i in range(reader.num_record_batches)]
     ids = np.concatenate(ids).astype(np.int64) if ids else np.zeros(0, np.int64)   # a copy: frees the part
     meta = schema.metadata or {}
-    names = json.loads(meta[FEATURE_NAMES_KEY]) if FEATURE_NAMES_KEY in meta else schema.names[n_head:]
-    return ids, tuple(names), pa.schema(list(schema)[:n_head])
+    names = bytes(meta[FEATURE_NAMES_KEY]) if FEATURE_NAMES_KEY in meta else tuple(schema.names[n_head:])
+    return ids, names, pa.schema(list(schema)[:n_head])
+
+
+def _row_groups(lengths: list[int], n_columns: int) -> list[list[int]]:
+    """Consecutive parts (indices) per row group of features.parquet: parts are added to a group
+    until it holds :data:`FEATURES_ROW_GROUP_BYTES` (``rows x columns x 8``) or more."""
+    groups, current, rows = [], [], 0
+    for i, n in enumerate(lengths):
+        current.append(i)
+        rows += n
+        if rows * n_columns * 8 >= FEATURES_ROW_GROUP_BYTES:
+            groups.append(current)
+            current, rows = [], 0
+    if current:
+        groups.append(current)
+    return groups
 
 
 def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray) -> bool:
     """Stream the features parts (Arrow IPC) into one Parquet file, a row group per few parts.
 
     Memory stays that of one row group (:data:`FEATURES_ROW_GROUP_BYTES`) whatever the
-    number of scenarios: parts are read one at a time, each as its value matrix
-    (:func:`read_features_part`), several parts to a row group (one per part would cost a
-    Parquet column chunk per feature and part: seconds of metadata). What still grows is the
-    file's footer, about a kilobyte per feature and row group (3 MiB per ~600 scenarios here).
-    Done when the parts have the same features and their scenario ids, part after part, ascend
-    and equal ``ok_ids`` (the usual case: one System, or parts whose id ranges do not
-    interleave); returns False otherwise (nothing written: the caller concatenates in memory).
+    number of scenarios: the row group's (features, rows) matrix is allocated once and each
+    part, read one at a time (:func:`read_features_part`), is copied into it and freed;
+    several parts go to a row group (one per part would cost a Parquet column chunk per feature
+    and part: seconds of metadata). What still grows is the file's footer, which the writer
+    holds until it closes: about 0.6 KB per feature and row group (2 MiB per ~600 scenarios
+    here). Done when the parts have the same features and their scenario ids, part after
+    part, ascend and equal ``ok_ids`` (the usual case: one System, or parts whose id ranges do
+    not interleave); returns False otherwise (nothing written: the caller concatenates in memory).
     """
     import pyarrow.parquet as pq
 
     pa = _pa()
     index = [(p,) + _part_index(p) for p in paths]
-    if not index or any(names != index[0][2] or not head.equals(index[0][3]) for _, _, names, head in index):
+    # the feature names of each distinct names key (one for the parts of one run), decoded once
+    named = {key: tuple(json.loads(key)) if isinstance(key, bytes) else key for key in {t[2] for t in index}}
+    if not index or len(set(named.values())) != 1 or any(not head.equals(index[0][3]) for *_, head in index):
         return False
     order = sorted((t for t in index if len(t[1])), key=lambda t: int(t[1][0]))
     ids = np.concatenate([t[1] for t in order]) if order else np.zeros(0, np.int64)
@@ -658,27 +682,26 @@ def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray) 
         return False
     from ..storage import atomic_path
 
-    names = list(index[0][2])
-    schema = pa.schema(list(index[0][3]) + [pa.field(n, pa.float64()) for n in names])
+    names = list(named[index[0][2]])
+    head_schema = index[0][3]
+    del index, ids, named
+    schema = pa.schema(list(head_schema) + [pa.field(n, pa.float64()) for n in names])
     with atomic_path(target) as tmp:
-        def flush(heads, blocks):
-            head = pa.concat_tables(heads).combine_chunks()
-            values = np.concatenate(blocks, axis=0).T                        # (features, rows)
-            out.write_table(pa.Table.from_arrays(list(head.columns) + _columns_of(values), schema=schema))
-
         with pq.ParquetWriter(str(tmp), schema, **FEATURES_PARQUET_OPTIONS) as out:
-            heads, blocks, rows = [], [], 0
-            for p, _, _, _ in order:
-                head, _, values = read_features_part(p)
-                heads.append(head)
-                blocks.append(values)
-                rows += len(values)
-                if rows * len(schema) * 8 >= FEATURES_ROW_GROUP_BYTES:
-                    flush(heads, blocks)
-                    heads, blocks, rows = [], [], 0
-            if heads:
-                flush(heads, blocks)
-            del heads, blocks
+            for group in _row_groups([len(t[1]) for t in order], len(schema)):
+                n_rows = sum(len(order[i][1]) for i in group)
+                values = np.empty((len(names), n_rows))                  # (features, rows)
+                heads, r0 = [], 0
+                for i in group:
+                    head, _, block = read_features_part(order[i][0])
+                    values[:, r0:r0 + len(block)] = block.T
+                    r0 += len(block)
+                    heads.append(head)
+                    del block
+                head = pa.concat_tables(heads).combine_chunks()
+                out.write_table(pa.Table.from_arrays(list(head.columns) + _columns_of(values), schema=schema))
+                del heads, head, values
+                pa.default_memory_pool().release_unused()   # the parts' buffers, back to the OS
     return True
 
 

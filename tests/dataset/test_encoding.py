@@ -105,6 +105,28 @@ def test_parts_of_both_layouts_consolidate_to_one_features_file(tmp_path):
     assert w.read_features_parts(paths).equals(expected)
 
 
+def test_features_file_of_several_row_groups_holds_every_part(tmp_path, monkeypatch):
+    """Parts streamed into row groups of a few parts each (the memory of one row group): the same
+    table as the parts concatenated, one names list decoded for parts of equal names."""
+    chunks = [[0, 1], [2, 3, 4], [5], [6, 7], [8]]
+    paths = []
+    for k, ids in enumerate(chunks):
+        paths.append(_write(tmp_path / f"chunk-{k:05d}.arrow",
+                            w.features_part(ids, [_labels(i) for i in ids], [_features(i) for i in ids])))
+    n_columns = 1 + len(w.LABEL_COLUMNS) + 3
+    monkeypatch.setattr(w, "FEATURES_ROW_GROUP_BYTES", 4 * n_columns * 8)     # 4 rows a group
+    assert w._row_groups([len(c) for c in chunks], n_columns) == [[0, 1], [2, 3, 4]]
+    target = tmp_path / "features.parquet"
+    assert w.write_features_parquet(paths[::-1], target, np.arange(9))
+    every = [i for ids in chunks for i in ids]
+    expected = w.features_table(every, [_labels(i) for i in every], [_features(i) for i in every])
+    assert pq.read_table(target).equals(expected)
+    assert pq.read_metadata(target).num_row_groups == 2
+    # a part with other feature names: not streamed
+    odd = _write(tmp_path / "chunk-00009.arrow", w.features_part([9], [_labels(9)], [_features(9, ("rms",))]))
+    assert not w.write_features_parquet(paths + [odd], tmp_path / "no.parquet", np.arange(10))
+
+
 def test_the_generating_process_imports_neither_model_nor_features_nor_pandas(tiny_dir, tiny_writer):
     """generate runs in a process that only plans, writes and consolidates: importing the model, the
     solver, the features or pandas there costs seconds of the run's start and end. A worker's chunk
