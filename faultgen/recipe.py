@@ -64,7 +64,15 @@ SYSTEM_KEYS = ("operating.input_torque_nm", "operating.input_shaft", "operating.
 
 
 # --------------------------------------------------------------------------- the Recipe object
+#: the types of a recipe's leaves, checked first: ``isinstance(leaf, typing.Mapping)`` costs about a
+#: microsecond, and most of the few hundred nodes of a resolved recipe are leaves (freezing and
+#: thawing them were a third of a ``with_overrides`` before, which a dataset's plan makes per scenario)
+_LEAVES = frozenset((str, float, int, bool, type(None)))
+
+
 def _freeze(obj):
+    if type(obj) in _LEAVES:
+        return obj
     if isinstance(obj, Mapping):
         return MappingProxyType({k: _freeze(v) for k, v in obj.items()})
     if isinstance(obj, (list, tuple)):
@@ -73,6 +81,8 @@ def _freeze(obj):
 
 
 def _thaw(obj):
+    if type(obj) in _LEAVES:
+        return obj
     if isinstance(obj, Mapping):
         return {k: _thaw(v) for k, v in obj.items()}
     if isinstance(obj, tuple):
