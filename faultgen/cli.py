@@ -370,9 +370,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_inspect)
 
-    p = sub.add_parser("train", help="train and evaluate a baseline fault classifier")
+    p = sub.add_parser("train", help="train and evaluate a baseline fault classifier (or a defect-size regressor)")
     p.add_argument("dir", help="dataset directory")
-    p.add_argument("--target", default="fault_type", choices=["fault_type", "fault_order", "fault_bearing"])
+    p.add_argument("--target", default="fault_type",
+                   choices=["fault_type", "fault_order", "fault_bearing", "fault_size_m"],
+                   help="the class to predict (default fault_type), or fault_size_m: a regressor of the defect size, "
+                        "m, trained on the faulty rows only (--model rf or hgb)")
     p.add_argument("--split", default="speed", choices=["speed", "group", "random", "extrapolate"],
                    help="held-out rows: interleaved speeds (default), operating groups, random, or the top "
                         "third of the speed range (extrapolate)")

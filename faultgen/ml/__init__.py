@@ -9,9 +9,12 @@
                         channels=["acc1=b1_ax_m_s2"])           # measured signals (model trained
                                                                 # with channels=["b1_ax_m_s2"])
     ev = faultgen.ml.evaluate(table, target="fault_order", split="group", model="rf")
+    size = faultgen.ml.train("data/sim2real/cwru_train", target="fault_size_m",   # defect size, m: a regressor
+                             channels=["de_acc_g"], split="random")             # of the faulty rows
 
 Splits: :mod:`faultgen.ml.splits`; evaluation: :mod:`faultgen.ml.evaluation`; models: :mod:`faultgen.ml.models`; model directory:
-:mod:`faultgen.ml.store`; inputs of :func:`predict`: :mod:`faultgen.ml.prediction`.
+:mod:`faultgen.ml.store`; inputs of :func:`predict`: :mod:`faultgen.ml.prediction`; the defect-size regressor
+(``target="fault_size_m"``): :mod:`faultgen.ml.severity`.
 """
 from .evaluation import evaluate, feature_kind, grouped_permutation_importance
 from .feature_sets import FEATURE_SETS, select_feature_set

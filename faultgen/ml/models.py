@@ -50,15 +50,17 @@ import numpy as np
 from ..dataset.writer import LABEL_COLUMNS
 from ..errors import InputError
 
-__all__ = ["MODELS", "RULE_MODELS", "TARGETS", "LABEL_COLUMNS", "NON_FEATURE_COLUMNS", "feature_columns", "make_model",
-           "to_finite_or_nan", "class_order"]
+__all__ = ["MODELS", "RULE_MODELS", "TARGETS", "SEVERITY_TARGET", "LABEL_COLUMNS", "NON_FEATURE_COLUMNS",
+           "feature_columns", "make_model", "to_finite_or_nan", "class_order"]
 
 #: Label columns of every faultgen table (README.md, "Datasets"): ``LABEL_COLUMNS``, whose one
 #: source is faultgen.dataset.writer.
 #: Columns that are never features: id, labels and run metadata of the dataset tables.
 NON_FEATURE_COLUMNS = ("scenario_id",) + LABEL_COLUMNS + ("seed", "status", "error", "retried_steps", "fs_hz")
-#: Targets a model can be trained for.
+#: Targets a classifier can be trained for.
 TARGETS = ("fault_type", "fault_order", "fault_bearing")
+#: The target of the severity regressor (:mod:`faultgen.ml.severity`): the defect size, m.
+SEVERITY_TARGET = "fault_size_m"
 #: Model names and what they are.
 MODELS = {
     "hgb": "HistGradientBoostingClassifier, regularised (100 rounds, <= 8 leaves of >= 4 rows, L2 1, "

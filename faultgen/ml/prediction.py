@@ -211,8 +211,8 @@ def signals_features(model: Model, channels: dict, fs_hz: float, machine: dict, 
         notes.append(f"used the first {max_segments} of {n_seg} segments of {duration_train:g} s")
         n_seg = max_segments
     elif n_seg > 1 or n > seg:
-        notes.append(f"{n_seg} segment(s) of {duration_train:g} s of the {n / fs:.4g} s record, probabilities "
-                     "averaged")
+        notes.append(f"{n_seg} segment(s) of {duration_train:g} s of the {n / fs:.4g} s record, "
+                     + ("the median of their sizes" if model.is_regressor else "probabilities averaged"))
     cfg = replace(model.feature_config, channels=tuple(need), quantities=None)
     usual_nan = set(model.meta.get("features_with_nan_in_training", ()))
     rows = []
@@ -437,6 +437,18 @@ def _predict_recordings(model: Model, recordings, channels) -> dict:
         for note in notes:
             if "segment" not in note:
                 notes_all.setdefault(note, []).append(rec.recording_id)
+        if model.is_regressor:
+            from .severity import segment_sizes
+
+            row = {"recording_id": rec.recording_id, "input": rec.recording_id, **segment_sizes(model, rows),
+                   "fs_hz": rec.fs_hz, "speed_hz": rec.shaft_speed_hz}
+            if rec.fault_size_m is not None or rec.fault_type is not None:
+                row["true"] = rec.fault_size_m
+                row["true_fault_type"] = rec.fault_type
+            if rec.subsets:
+                row["subsets"] = dict(rec.subsets)
+            preds.append(row)
+            continue
         proba = _probabilities(model, rows)
         k = _vote(proba)
         _, probs = _prediction(model, proba.mean(axis=0))
@@ -455,6 +467,9 @@ def _predict_recordings(model: Model, recordings, channels) -> dict:
                         f"{float(s['speed_max_hz']):g} Hz (extrapolation): {', '.join(outside[:5])}"
                         f"{' ...' if len(outside) > 5 else ''}")
     out = {"input_kind": "recordings", "channel": ch, "predictions": preds, "warnings": warnings}
+    if model.is_regressor:
+        out.update(_severity_scores(preds, warnings, per_size=True))
+        return out
     truth = [r for r in preds if "true" in r]
     if truth:
         labels = model.meta["labels"]
@@ -487,6 +502,8 @@ def predictions_table(result: dict):
     target = result["target"]
     labels = [str(c) for c in result["labels"]]
     key = next((k for k in ("recording_id", "scenario_id") if rows and k in rows[0]), "input")
+    if result.get("task") == "regression":
+        return _severity_table(rows, key, target)
     cols = {key: [r[key] for r in rows], target: [str(r["predicted"]) for r in rows]}
     for c in labels:
         cols[f"p_{c}"] = pa.array([float(r["probabilities"][c]) for r in rows], type=pa.float64())
@@ -497,6 +514,79 @@ def predictions_table(result: dict):
     for name in sorted({k for r in rows for k in r.get("subsets", {})}):
         cols[name] = pa.array([r.get("subsets", {}).get(name) for r in rows], type=pa.bool_())
     return pa.table(cols)
+
+
+def _severity_table(rows: list, key: str, target: str):
+    """:func:`predictions_table` of a severity model: sizes in m."""
+    import pyarrow as pa
+
+    def floats(values):
+        return pa.array([None if v is None else float(v) for v in values], type=pa.float64())
+
+    cols = {key: [r[key] for r in rows], target: floats(r["predicted"] for r in rows)}
+    if rows and "q25_m" in rows[0]:
+        cols[f"{target[:-2]}_q25_m"] = floats(r["q25_m"] for r in rows)
+        cols[f"{target[:-2]}_q75_m"] = floats(r["q75_m"] for r in rows)
+        cols["segments"] = pa.array([int(r["segments"]) for r in rows], type=pa.int64())
+    if any("true" in r for r in rows):
+        cols[f"{target}_true"] = floats(r.get("true") for r in rows)
+        cols["fault_type_true"] = [None if r.get("true_fault_type") is None else str(r["true_fault_type"])
+                                   for r in rows]
+    for name in sorted({k for r in rows for k in r.get("subsets", {})}):
+        cols[name] = pa.array([r.get("subsets", {}).get(name) for r in rows], type=pa.bool_())
+    return pa.table(cols)
+
+
+def _severity_scores(preds: list, warnings: list, per_size: bool) -> dict:
+    """Severity metrics of the predictions whose truth is a fault of known size; the others excluded, said so."""
+    from .severity import severity_mask, severity_metrics
+
+    if not any(r.get("true") is not None for r in preds):
+        return {}
+    types = [r.get("true_fault_type") for r in preds]
+    sizes = [r.get("true") for r in preds]
+    mask = severity_mask(types, sizes)
+    healthy = sum(1 for t, m in zip(types, mask) if not m and t == "none")
+    sizeless = int((~mask).sum()) - healthy
+    scored = [r for r, m in zip(preds, mask) if m]
+    reason = (f"{healthy} with true fault_type none (no defect size), {sizeless} without a finite true "
+              f"fault_size_m > 0")
+    if (~mask).any():
+        warnings.append(f"{int((~mask).sum())} of {len(preds)} excluded from the severity metrics: {reason}")
+
+    def metrics(sel):
+        return severity_metrics([r["true"] for r in sel], [r["predicted"] for r in sel],
+                                [r.get("true_fault_type") or "unknown" for r in sel], per_size=per_size)
+
+    m = metrics(scored) if scored else {"n": 0, "spearman": None, "mae_m": None, "median_relative_error": None}
+    subsets = {}
+    for name in sorted({k for r in scored for k in r.get("subsets", {})}):
+        sel = [r for r in scored if r.get("subsets", {}).get(name)]
+        if sel:
+            subsets[name] = metrics(sel)
+    return {**{k: v for k, v in m.items() if k != "n"}, "scored": m["n"],
+            "excluded": {"n": int((~mask).sum()), "healthy": healthy, "without_size": sizeless, "reason": reason,
+                         "ids": [str(r.get("recording_id", r.get("scenario_id", r.get("input"))))
+                                 for r, k in zip(preds, mask) if not k]},
+            "subsets": subsets}
+
+
+def _severity_dataset(model: Model, table, X: np.ndarray, warnings: list) -> dict:
+    from .evaluation import thread_limit
+
+    with thread_limit(len(X)):
+        sizes = np.asarray(model.pipeline.predict(X), dtype=float)
+    has_size = "fault_size_m" in table.columns
+    preds = []
+    for i in range(len(table)):
+        row = {"scenario_id": int(table["scenario_id"].iloc[i]), "predicted": float(sizes[i])}
+        if has_size:
+            row["true"] = float(table["fault_size_m"].iloc[i])
+            row["true_fault_type"] = str(table["fault_type"].iloc[i]) if "fault_type" in table.columns else None
+        preds.append(row)
+    out = {"input_kind": "dataset", "predictions": preds, "warnings": warnings}
+    out.update(_severity_scores(preds, warnings, per_size=False))
+    return out
 
 
 # --------------------------------------------------------------------------- predict
@@ -520,6 +610,8 @@ def _predict_dataset(model: Model, path: Path) -> dict:
     X = table[model.features].to_numpy(dtype=np.float64)
     from .evaluation import thread_limit
 
+    if model.is_regressor:
+        return _severity_dataset(model, table, X, warnings)
     with thread_limit(len(X)):
         proba = model.pipeline.predict_proba(X)
     preds = []
@@ -588,6 +680,12 @@ def _predict_signals(model: Model, path: Path, kind: str, fs_hz, speed_hz, chann
         warnings.append(note)
     rows, notes = signals_features(model, data, fs, machine)
     warnings += notes
+    if model.is_regressor:
+        from .severity import segment_sizes
+
+        pred = {"input": str(path), **segment_sizes(model, rows), "fs_hz": fs, "speed_hz": speed}
+        return {"input_kind": "run" if kind == "run" else f"external {kind}", "predictions": [pred],
+                "warnings": warnings}
     proba = _probabilities(model, rows).mean(axis=0)
     best, probs = _prediction(model, proba)
     pred = {"input": str(path), "predicted": best, "probabilities": probs, "segments": len(rows),
@@ -657,6 +755,17 @@ def predict(model_dir, input, fs_hz: float | None = None, speed_hz: float | None
     ``confusion_labels``, ``confusion_matrix`` (:func:`recording_metrics`) and
     ``subsets`` (the same per boolean column of the input, on its true rows).
 
+    **Severity models** (``faultgen train DIR --target fault_size_m``,
+    :mod:`faultgen.ml.severity`): ``predicted`` is a defect size, m — for signals and
+    recordings the median over the segments, with their quartiles ``q25_m``, ``q75_m``
+    and ``segments``. Where the input states ``fault_size_m`` (a dataset, a recordings
+    table), the result holds ``spearman``, ``mae_m``, ``median_relative_error``,
+    ``per_fault_type``, for recordings ``per_size`` (:func:`~faultgen.ml.severity.severity_metrics`),
+    ``scored``, ``subsets`` and ``excluded`` (``n``, ``healthy``, ``without_size``,
+    ``reason``, ``ids``): rows whose true ``fault_type`` is ``none`` or whose size is
+    unknown are not scored, and a warning says how many. ``task`` is ``"regression"``,
+    ``labels`` empty.
+
     Returns
     -------
     dict
@@ -709,6 +818,12 @@ def predict(model_dir, input, fs_hz: float | None = None, speed_hz: float | None
                                  "of records for a model of one acceleration channel)")
             body = _predict_signals(model, path, kind, fs_hz, speed_hz, channels)
     result = {"model_dir": str(model.path), "model": model.meta["model_name"], "target": model.target,
-              "labels": list(model.meta["labels"]), "input": str(path), **body}
-    result["report"] = predict_text(result)
+              "labels": list(model.meta.get("labels", [])), "input": str(path), **body}
+    if model.is_regressor:
+        from .report import severity_predict_text
+
+        result["task"] = "regression"
+        result["report"] = severity_predict_text(result)
+    else:
+        result["report"] = predict_text(result)
     return result

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["confusion_figure", "importance_figure", "train_markdown", "train_text", "predict_text"]
+__all__ = ["confusion_figure", "importance_figure", "train_markdown", "train_text", "predict_text", "severity_figure",
+           "severity_markdown", "severity_text", "severity_predict_text"]
 
 TOP_KINDS = 15
 TOP_CHANNELS = 10
@@ -228,3 +229,142 @@ def _machine_summary(geometry: dict) -> str:
     bearings = [f"{n} {b.get('designation') or ''} {b['ball_count']} balls".replace("  ", " ")
                 for n, b in geometry.get("bearings", {}).items()]
     return ", ".join(meshes + bearings)
+
+
+# --------------------------------------------------------------------------- severity (faultgen.ml.severity)
+def _mm(v) -> str:
+    """A size in m as mm with 3 decimals ("n/a" for None)."""
+    return "n/a" if v is None else f"{1e3 * v:.3f}"
+
+
+def _num(v, digits: int = 3) -> str:
+    return "n/a" if v is None else f"{v:.{digits}f}"
+
+
+def severity_figure(path, true_m, pred_m, fault_type, title: str = "") -> Path:
+    """PNG of predicted against true defect sizes (mm, log axes) of held-out rows, by fault type."""
+    t, p = 1e3 * np.asarray(true_m, dtype=float), 1e3 * np.asarray(pred_m, dtype=float)
+    ft = np.asarray([str(v) for v in fault_type])
+    fig = _figure(4.6, 4.2)
+    ax = fig.add_subplot()
+    for k, colour in (("inner", "tab:red"), ("outer", "tab:blue"), ("ball", "tab:green")):
+        sel = ft == k
+        if sel.any():
+            ax.scatter(t[sel], p[sel], s=12, alpha=0.7, color=colour, label=k)
+    lo, hi = float(min(t.min(), p.min())) * 0.9, float(max(t.max(), p.max())) * 1.1
+    ax.plot([lo, hi], [lo, hi], color="k", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("true defect size [mm]")
+    ax.set_ylabel("predicted defect size [mm]")
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=9)
+    path = Path(path)
+    fig.savefig(path)
+    return path
+
+
+def _severity_rows(ev: dict) -> list:
+    rows = [["all", ev["n"], _num(ev["spearman"]), _mm(ev["mae_m"]), _num(ev["median_relative_error"])]]
+    rows += [[k, r["n"], _num(r["spearman"]), _mm(r["mae_m"]), _num(r["median_relative_error"])]
+             for k, r in ev.get("per_fault_type", {}).items()]
+    c = ev["constant"]
+    rows.append(["constant (training median)", c["n"], "-", _mm(c["mae_m"]), _num(c["median_relative_error"])])
+    return rows
+
+
+def severity_markdown(ev: dict, meta: dict, figure: str) -> str:
+    """The Markdown report of a severity regressor (``MODEL_DIR/report.md``)."""
+    prov = meta["provenance"]
+    rows = ev["rows"]
+    lines = [f"# Severity regressor: `{ev['target']}` ({ev['model']})", "",
+             f"Model `{meta['model_name']}`: {meta['model_description']}. Trained {meta['trained']} with faultgen "
+             f"{meta['faultgen_version']} (scikit-learn {meta['sklearn_version']}) on the {rows['faulty']} faulty rows "
+             f"of `{prov['dataset_path']}` (defect sizes {_mm(rows['size_range_m'][0])}-{_mm(rows['size_range_m'][1])} "
+             f"mm; {rows['healthy_left_out']} healthy rows left out: a healthy run has no defect size).", "",
+             "## Evaluation", "", f"Split `{ev['split']}`: {split_sentence(ev)}.", ""]
+    if ev["optimistic"]:
+        lines += ["> **Optimistic.** The random split puts runs of one operating condition on both sides.", ""]
+    lines += _md_table(["held-out rows", "n", "Spearman", "MAE [mm]", "median relative error"], _severity_rows(ev))
+    lines += ["", f"![predicted against true size]({figure})", "",
+              "## The saved model", "",
+              f"- Refit on all {rows['faulty']} faulty rows after the evaluation; {len(meta['features'])} features of "
+              f"{', '.join(meta['channels'])}; the target is {'log(size)' if meta['log_target'] else 'the size'}.",
+              "- It predicts a size for any record: read it where a classifier (or the truth) finds a fault.",
+              "", "Use it:", "", "```", f"faultgen predict {meta['model_dir']} RECORDINGS.parquet --json", "```", ""]
+    return "\n".join(lines)
+
+
+def severity_text(ev: dict, meta: dict) -> str:
+    """The console summary of training a severity regressor."""
+    rows = ev["rows"]
+    lines = [f"trained {ev['model']} for {ev['target']} (regressor of "
+             f"{'log(size)' if meta['log_target'] else 'the size'}) on {meta['provenance']['dataset_path']}: "
+             f"{rows['faulty']} faulty rows, sizes {_mm(rows['size_range_m'][0])}-{_mm(rows['size_range_m'][1])} mm "
+             f"({rows['healthy_left_out']} healthy rows left out: no defect size; {ev['n_features']} features, set "
+             f"{ev['feature_set']})",
+             f"evaluation, split {ev['split']}: {split_sentence(ev)}",
+             f"  Spearman {_num(ev['spearman'])}, MAE {_mm(ev['mae_m'])} mm, median relative error "
+             f"{_num(ev['median_relative_error'])}; constant prediction (training median): MAE "
+             f"{_mm(ev['constant']['mae_m'])} mm, median relative error "
+             f"{_num(ev['constant']['median_relative_error'])}; "
+             f"{ev['n_train']} training, {ev['n_test']} test rows" + ("  [OPTIMISTIC: random split]"
+                                                                     if ev["optimistic"] else "")]
+    for k, r in ev.get("per_fault_type", {}).items():
+        lines.append(f"  {k:>6} ({r['n']}): Spearman {_num(r['spearman'])}, MAE {_mm(r['mae_m'])} mm, median "
+                     f"relative error {_num(r['median_relative_error'])}")
+    others = ev.get("models") or {}
+    if len(others) > 1:
+        lines.append("  every regressor on the same split and columns (Spearman): "
+                     + ", ".join(f"{k} {_num(v['spearman'])}" for k, v in others.items()))
+    lines.append(f"model refit on all faulty rows, saved to {meta['model_dir']} (report.md, model.joblib, model.json)")
+    return "\n".join(lines)
+
+
+def severity_predict_text(result: dict) -> str:
+    """The console text of a severity model's predictions (sizes in mm)."""
+    lines = [f"model {result['model_dir']} ({result['model']}, target {result['target']}, regressor); input "
+             f"{result['input']} ({result['input_kind']})"]
+    lines += [f"note: {w}" for w in result.get("warnings", [])]
+    rows = result["predictions"]
+    key = next((k for k in ("recording_id", "scenario_id") if rows and k in rows[0]), "input")
+    segs = bool(rows) and "q25_m" in rows[0]
+    head = f"{key:>24}  {'size [mm]':>9}" + (f"  {'segments q25-q75 [mm]':>21}" if segs else "")
+    truth = any("true" in r for r in rows)
+    if truth:
+        head += f"  {'true [mm]':>9}  {'true type':>9}"
+    lines.append(head)
+    show = rows if len(rows) <= 80 else rows[:80]
+    for r in show:
+        name = r[key] if key != "input" else Path(str(r[key])).name
+        line = f"{str(name):>24}  {_mm(r['predicted']):>9}"
+        if segs:
+            spread = f"{_mm(r['q25_m'])}-{_mm(r['q75_m'])} ({r['segments']})"
+            line += f"  {spread:>21}"
+        if truth:
+            line += f"  {_mm(r.get('true')):>9}  {str(r.get('true_fault_type') or '-'):>9}"
+        lines.append(line)
+    if len(rows) > len(show):
+        lines.append(f"... {len(rows) - len(show)} more rows (use --json for all)")
+    if result.get("scored") is not None:
+        lines += severity_metric_lines(result)
+    return "\n".join(lines)
+
+
+def severity_metric_lines(m: dict, name: str = "scored") -> list[str]:
+    """Lines of the metrics of :func:`faultgen.ml.severity.severity_metrics` (and the exclusions)."""
+    lines = [f"{name} ({m['scored'] if 'scored' in m else m['n']} with a fault of known size): Spearman "
+             f"{_num(m['spearman'])}, MAE {_mm(m['mae_m'])} mm, median relative error "
+             f"{_num(m['median_relative_error'])}"]
+    excl = m.get("excluded")
+    if excl and excl["n"]:
+        lines.append(f"  excluded from the metrics: {excl['n']} ({excl['reason']})")
+    for r in m.get("per_size", []):
+        lines.append(f"  true {_mm(r['size_m'])} mm ({r['n']}): mean predicted {_mm(r['mean_pred_m'])} mm, median "
+                     f"{_mm(r['median_pred_m'])} mm, MAE {_mm(r['mae_m'])} mm")
+    for k, r in m.get("per_fault_type", {}).items():
+        lines.append(f"  {k} ({r['n']}): Spearman {_num(r['spearman'])}, MAE {_mm(r['mae_m'])} mm")
+    for sub, s in m.get("subsets", {}).items():
+        lines.append(f"  subset {sub} ({s['n']}): Spearman {_num(s['spearman'])}, MAE {_mm(s['mae_m'])} mm")
+    return lines

@@ -68,7 +68,7 @@ class Model:
     features : list of str
         Feature columns, in the pipeline's order.
     classes : list
-        Class values, in the order of ``pipeline.predict_proba`` columns.
+        Class values, in the order of ``pipeline.predict_proba`` columns (empty for a regressor).
     meta : dict
         ``model.json``.
     """
@@ -82,6 +82,11 @@ class Model:
     @property
     def target(self) -> str:
         return self.meta["target"]
+
+    @property
+    def is_regressor(self) -> bool:
+        """Whether this is a severity regressor (:mod:`faultgen.ml.severity`; no classes)."""
+        return self.meta.get("task") == "regression"
 
     @property
     def channels(self) -> list:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import platform
 import time
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -20,10 +21,10 @@ import numpy as np
 from ..errors import InputError
 from .evaluation import check_target, decode_labels, encode_labels, evaluate, thread_limit
 from .feature_sets import select_feature_set
-from .models import MODELS, RULE_MODELS, TARGETS, class_order, feature_columns, make_model
+from .models import MODELS, RULE_MODELS, SEVERITY_TARGET, TARGETS, class_order, feature_columns, make_model
 from .splits import SPLITS
 
-__all__ = ["train", "dataset_feature_config", "model_geometry", "geometry_recipe"]
+__all__ = ["train", "dataset_feature_config", "model_geometry", "geometry_recipe", "ModelFacts", "model_facts"]
 
 
 def _sha256(path: Path) -> str:
@@ -155,6 +156,98 @@ def _select_channels(features: list[str], channels, available: list[str]) -> lis
     return chosen
 
 
+@dataclass
+class ModelFacts:
+    """What a model directory records about the data it was trained on (``model.json``).
+
+    Attributes
+    ----------
+    channels : list of str
+        The channels whose features the model uses, in the dataset's order.
+    feature_config : dict
+        The :class:`~faultgen.features.FeatureConfig` of the dataset's features, as JSON.
+    feature_config_source : str
+        ``"dataset.json"`` or ``"default FeatureConfig()"``.
+    feature_config_verified : bool
+        Whether the dataset's feature columns are those of that configuration.
+    geometry : dict
+        The machine (:func:`model_geometry`).
+    geometry_varies : list of str
+        Sampled machine parameters (a model of several geometries predicts datasets only).
+    signals : dict
+        ``fs_hz`` (Hz), ``duration_s`` (s), ``n_samples``, ``speed_min_hz`` and ``speed_max_hz`` (Hz)
+        of the training rows.
+    provenance : dict
+        Dataset path, hashes, plan and counts.
+    """
+
+    channels: list
+    feature_config: dict
+    feature_config_source: str
+    feature_config_verified: bool
+    geometry: dict
+    geometry_varies: list
+    signals: dict
+    provenance: dict
+
+    def meta(self, model_dir: str) -> dict:
+        """The ``model.json`` entries after the feature lists, in their order."""
+        import sklearn
+
+        from .. import __version__
+
+        return {
+            "feature_config": self.feature_config,
+            "feature_config_source": self.feature_config_source,
+            "feature_config_verified": self.feature_config_verified,
+            "geometry": self.geometry, "geometry_varies": self.geometry_varies,
+            "signals": self.signals,
+            "provenance": self.provenance,
+            "faultgen_version": __version__, "sklearn_version": sklearn.__version__,
+            "numpy_version": np.__version__, "python_version": platform.python_version(),
+            "trained": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "refit": "all rows",
+            "model_dir": model_dir,
+        }
+
+
+def model_facts(ds, table, feats: list[str], available: list[str]) -> ModelFacts:
+    """The :class:`ModelFacts` of a model of columns ``feats`` fitted on the rows ``table`` of dataset ``ds``."""
+    from ..features import feature_names
+    from ..model.kinematics import machine_frequencies
+    from .store import feature_config_to_dict
+
+    info = ds.info
+    geometry = model_geometry(info)
+    cfg = dataset_feature_config(info)
+    speeds = table["input_speed_hz"].to_numpy(dtype=float)
+    machine = machine_frequencies(geometry_recipe(geometry), float(np.median(speeds)))
+    used_channels = _channels_of(feats, available, machine, cfg)
+    expected = set(feature_names(available, machine, cfg))
+    cfg_verified = expected == set(feature_columns(table))
+    param_cols = info.get("parameter_columns", [])
+    geometry_varies = [c for c in param_cols if c.startswith(("param__gear__", "param__bearing__"))]
+    prov = {
+        "dataset_path": str(Path(ds.path).resolve()),
+        "dataset_json_sha256": _sha256(Path(ds.path) / "dataset.json"),
+        "features_parquet_sha256": _sha256(Path(ds.path) / "features.parquet"),
+        "created": info.get("created"), "completed": info.get("completed"),
+        "plan_hash": info.get("plan_hash"), "recipe_fingerprint": info.get("recipe_fingerprint"),
+        "dataset_faultgen_version": info.get("faultgen_version"),
+        "dataset_schema_version": info.get("schema_version"),
+        "rows": int(len(table)), "scenarios": (info.get("counts") or {}).get("scenarios"),
+        "failed": (info.get("counts") or {}).get("failed"),
+    }
+    return ModelFacts(
+        channels=used_channels, feature_config=feature_config_to_dict(cfg),
+        feature_config_source="dataset.json" if info.get("feature_config") else "default FeatureConfig()",
+        feature_config_verified=cfg_verified, geometry=geometry, geometry_varies=geometry_varies,
+        signals={"fs_hz": info.get("fs_hz"), "duration_s": info.get("duration_s"),
+                 "n_samples": info.get("n_samples"), "speed_min_hz": float(speeds.min()),
+                 "speed_max_hz": float(speeds.max())},
+        provenance=prov)
+
+
 def train(dir, target: str = "fault_type", split: str = "speed", out=None, model: str = "rf", *,
           channels=None, feature_set: str = "diagnostic", compare: bool = True, importance: bool = True,
           random_state: int = 0) -> dict:
@@ -164,7 +257,9 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
     ----------
     dir : path
         Dataset directory (``faultgen generate``); its ``features.parquet`` is used.
-    target : {"fault_type", "fault_order", "fault_bearing"}
+    target : {"fault_type", "fault_order", "fault_bearing", "fault_size_m"}
+        A class to predict, or ``"fault_size_m"``: the defect size, m, by a regressor trained on the
+        faulty rows only (:func:`faultgen.ml.severity.train_severity`, whose result it returns).
     split : {"speed", "group", "random", "extrapolate"}
         Evaluation split (:mod:`faultgen.ml.splits`); ``random`` is reported optimistic.
     out : path, optional
@@ -207,17 +302,18 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
         Not a (complete) dataset, unknown target/split/model, too few classes or
         speeds for the split, a non-empty ``out`` that is not a model directory.
     """
-    import sklearn
-
-    from .. import __version__
     from ..dataset import load_dataset
-    from ..model.kinematics import machine_frequencies
     from .report import confusion_figure, importance_figure, train_markdown, train_text
-    from .store import feature_config_to_dict, write_model_dir
+    from .store import write_model_dir
 
     t0 = time.perf_counter()
+    if target == SEVERITY_TARGET:
+        from .severity import train_severity
+
+        return train_severity(dir, split=split, out=out, model=model, channels=channels, feature_set=feature_set,
+                              compare=compare, random_state=random_state)
     if target not in TARGETS:
-        raise InputError(f"--target {target!r}: allowed {' | '.join(TARGETS)}")
+        raise InputError(f"--target {target!r}: allowed {' | '.join(TARGETS + (SEVERITY_TARGET,))}")
     if split not in SPLITS:
         raise InputError(f"--split {split!r}: allowed {' | '.join(SPLITS)}")
     if model not in MODELS and model not in RULE_MODELS:
@@ -286,51 +382,18 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
     classes = list(decode_labels(final.classes_, ev["labels"]))
     t_refit = time.perf_counter() - t_refit
 
-    geometry = model_geometry(info)
-    cfg = dataset_feature_config(info)
-    speeds = table["input_speed_hz"].to_numpy(dtype=float)
-    machine = machine_frequencies(geometry_recipe(geometry), float(np.median(speeds)))
-    used_channels = _channels_of(feats, available, machine, cfg)
-    from ..features import feature_names
-
-    expected = set(feature_names(available, machine, cfg))
-    dataset_feats = set(feature_columns(table))
-    cfg_verified = expected == dataset_feats
-    param_cols = info.get("parameter_columns", [])
-    geometry_varies = [c for c in param_cols if c.startswith(("param__gear__", "param__bearing__"))]
-    prov = {
-        "dataset_path": str(Path(ds.path).resolve()),
-        "dataset_json_sha256": _sha256(Path(ds.path) / "dataset.json"),
-        "features_parquet_sha256": _sha256(Path(ds.path) / "features.parquet"),
-        "created": info.get("created"), "completed": info.get("completed"),
-        "plan_hash": info.get("plan_hash"), "recipe_fingerprint": info.get("recipe_fingerprint"),
-        "dataset_faultgen_version": info.get("faultgen_version"),
-        "dataset_schema_version": info.get("schema_version"),
-        "rows": int(len(table)), "scenarios": (info.get("counts") or {}).get("scenarios"),
-        "failed": (info.get("counts") or {}).get("failed"),
-        "class_counts": {str(c): int(np.sum(y == c)) for c in class_order(target, y)},
-    }
+    facts = model_facts(ds, table, feats, available)
+    facts.provenance["class_counts"] = {str(c): int(np.sum(y == c)) for c in class_order(target, y)}
+    cfg_verified = facts.feature_config_verified
     meta = {
         "format": 1,
         "target": target, "model_name": model, "model_description": {**MODELS, **RULE_MODELS}[model],
         "feature_set": feature_set,
         "split": split, "random_state": random_state,
         "classes": classes, "labels": ev["labels"],
-        "features": feats, "channels": used_channels,
+        "features": feats, "channels": facts.channels,
         "features_dropped_all_nan": never, "features_with_nan_in_training": sometimes_nan,
-        "feature_config": feature_config_to_dict(cfg),
-        "feature_config_source": "dataset.json" if info.get("feature_config") else "default FeatureConfig()",
-        "feature_config_verified": cfg_verified,
-        "geometry": geometry, "geometry_varies": geometry_varies,
-        "signals": {"fs_hz": info.get("fs_hz"), "duration_s": info.get("duration_s"),
-                    "n_samples": info.get("n_samples"), "speed_min_hz": float(speeds.min()),
-                    "speed_max_hz": float(speeds.max())},
-        "provenance": prov,
-        "faultgen_version": __version__, "sklearn_version": sklearn.__version__,
-        "numpy_version": np.__version__, "python_version": platform.python_version(),
-        "trained": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "refit": "all rows",
-        "model_dir": str(out),
+        **facts.meta(str(out)),
     }
     public = {k: v for k, v in ev.items() if not k.startswith("_")}
     if "importance" in public:
