@@ -14,11 +14,23 @@ Protocol (README, "Sim-to-real"):
    training, no threshold, no feature choice and no hyperparameter depends on them;
 4. print accuracy, macro-F1 and per-class recall of both, over all records and over the
    diagnosable subset (CWRU: the healthy record and the inner/outer faults of 0.007 and
-   0.021 in), and plot the confusion matrices.
+   0.021 in), and plot the confusion matrices;
+5. severity, where the recordings state defect sizes (CWRU: 0.007/0.014/0.021/0.028 in =
+   0.178/0.356/0.533/0.711 mm): train the defect-size regressor on the faulty rows of the
+   same training set (``faultgen train DIR --target fault_size_m --model rf --split random``,
+   log(size), :mod:`faultgen.ml.severity`), ``faultgen predict`` it on the recordings, and
+   print Spearman's rank correlation and the mean prediction and MAE per true size over the
+   faulty records of known size (the healthy record is excluded: it has no size); and the
+   same over two subsets chosen without the regressor's results: the records whose *true*
+   type is inner or outer (the types whose envelope lines the features read best), and the
+   records the trained classifier (``rf`` above) *calls* inner or outer (what a user without
+   labels would do).
 
 Run: ``python benchmarks/sim_to_real.py --recordings PATH [PATH ...] [--cache DIR]`` or
 ``make sim2real REAL=DIR`` (every ``*.parquet`` of DIR). The training sets are cached in
-``--cache`` (default ``data/sim2real``) and reused.
+``--cache`` (default ``data/sim2real``) and reused; ``--reuse`` takes a complete cached
+training set as it is, without asking ``faultgen generate`` (which refuses a cache made from
+an older state of the recipe or its schema), and records its fingerprint in the results.
 """
 from __future__ import annotations
 
@@ -53,8 +65,12 @@ def faultgen(*args: str) -> str:
     return out.stdout
 
 
-def training_set(recipe: str, cache: Path, jobs: int, scenarios: int | None) -> Path:
+def training_set(recipe: str, cache: Path, jobs: int, scenarios: int | None, reuse: bool = False) -> Path:
     out = cache / recipe
+    if reuse and (out / "dataset.json").is_file():
+        info = json.loads((out / "dataset.json").read_text())
+        if info.get("completed"):
+            return out
     args = ["generate", recipe, "--out", str(out), "--jobs", str(jobs), "--resume", "--quiet"]
     if scenarios:
         args += ["--set", f"sampling.scenarios={scenarios}"]
@@ -71,6 +87,80 @@ def models(data: Path, channel: str, cache: Path) -> dict:
                                   "--json", *extra))
         out[name] = (path, doc)
     return out
+
+
+def dataset_facts(data: Path) -> dict:
+    """What a training set was made from (its dataset.json)."""
+    info = json.loads((data / "dataset.json").read_text())
+    return {k: info.get(k) for k in ("recipe_fingerprint", "plan_hash", "created", "completed", "faultgen_version")}
+
+
+def severity(data: Path, channel: str, cache: Path, rec: str, truth: pd.DataFrame, short: str) -> dict | None:
+    """The defect-size regressor of a rig: trained on the simulated faulty rows, scored on the real records.
+
+    None when the recordings state fewer than 3 distinct defect sizes (MFPT states none).
+    """
+    from faultgen.ml.severity import severity_mask, severity_metrics
+
+    sizes = truth["fault_size_m"].to_numpy(float)
+    if np.unique(sizes[np.isfinite(sizes) & (sizes > 0)]).size < 3:
+        return None
+    path = cache / "models" / f"{data.name}-size-rf"
+    sim = json.loads(faultgen("train", str(data), "--target", "fault_size_m", "--model", "rf", "--split", "random",
+                              "--channel", channel, "--out", str(path), "--json"))
+    pred_path = cache / f"pred-{short}-size-rf.parquet"
+    doc = json.loads(faultgen("predict", str(path), rec, "--out", str(pred_path), "--json"))
+    pred = pd.DataFrame(doc["predictions"]).set_index("recording_id")
+    called = pd.read_parquet(cache / f"pred-{short}-rf.parquet").set_index("recording_id")["fault_type"]
+    t = truth.set_index("recording_id")
+    ok = severity_mask(t["fault_type"].tolist(), t["fault_size_m"].tolist())
+    t = t[ok]
+    subsets = {"true inner/outer": t["fault_type"].isin(["inner", "outer"]),
+               "classifier calls inner/outer": called.reindex(t.index).isin(["inner", "outer"])}
+    out = {"simulated": {k: sim[k] for k in ("split", "n_train", "n_test", "spearman", "mae_m",
+                                             "median_relative_error", "per_fault_type", "constant", "rows")},
+           "all faulty": {k: doc[k] for k in ("scored", "spearman", "mae_m", "median_relative_error", "per_size",
+                                              "per_fault_type", "excluded")}}
+    for name, sel in subsets.items():
+        sel = sel.to_numpy(bool)
+        ids = t.index[sel]
+        m = severity_metrics(t.loc[ids, "fault_size_m"], pred.loc[ids, "predicted"], t.loc[ids, "fault_type"],
+                             per_size=True)
+        out[name] = {"scored": m.pop("n"), **m}
+    # the reference: the median size of the simulated faulty rows, predicted for every record
+    table = pd.read_parquet(data / "features.parquet", columns=["fault_type", "fault_size_m"])
+    median = float(np.median(table["fault_size_m"][severity_mask(table["fault_type"].tolist(),
+                                                                 table["fault_size_m"].tolist())]))
+    for name in ("all faulty", *subsets):
+        ids = t.index if name == "all faulty" else t.index[subsets[name].to_numpy(bool)]
+        true = t.loc[ids, "fault_size_m"].to_numpy(float)
+        if not len(true):
+            continue
+        out[name]["constant"] = {"size_m": median, "mae_m": float(np.mean(np.abs(median - true))),
+                                 "median_relative_error": float(np.median(np.abs(median - true) / true))}
+    out["model_dir"] = str(path)
+    return out
+
+
+def print_severity(key: str, res: dict) -> None:
+    sim = res["simulated"]
+    print(f"\nSeverity, {key}: rf regressor of log(fault_size_m) trained on {sim['rows']['faulty']} simulated faulty "
+          f"rows; simulated held-out ({sim['split']}, {sim['n_test']} rows): Spearman {sim['spearman']:.2f}, MAE "
+          f"{1e3 * sim['mae_m']:.3f} mm, median relative error {sim['median_relative_error']:.2f}")
+    for name in ("all faulty", "true inner/outer", "classifier calls inner/outer"):
+        m = res[name]
+        if not m["scored"]:
+            print(f"  real, {name}: no record")
+            continue
+        rho = "n/a" if m["spearman"] is None else f"{m['spearman']:.2f}"
+        c = m["constant"]
+        print(f"  real, {name} ({m['scored']} records): Spearman {rho}, MAE {1e3 * m['mae_m']:.3f} mm, median "
+              f"relative error {m['median_relative_error']:.2f} (the simulated median {1e3 * c['size_m']:.3f} mm "
+              f"everywhere: MAE {1e3 * c['mae_m']:.3f} mm, median relative error {c['median_relative_error']:.2f})")
+        for r in m.get("per_size", []):
+            print(f"    true {1e3 * r['size_m']:.3f} mm ({r['n']:2d}): mean predicted {1e3 * r['mean_pred_m']:.3f} mm, "
+                  f"MAE {1e3 * r['mae_m']:.3f} mm")
+    print(f"  excluded: {res['all faulty']['excluded']['reason']}")
 
 
 def scores(table: pd.DataFrame) -> dict:
@@ -129,6 +219,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--scenarios", type=int, default=None, help="override sampling.scenarios (quicker, worse)")
     ap.add_argument("--json", default=None, help="also write the results here")
+    ap.add_argument("--reuse", action="store_true",
+                    help="use complete cached training sets as they are (no faultgen generate call)")
     args = ap.parse_args(argv)
     cache = Path(args.cache)
     cache.mkdir(parents=True, exist_ok=True)
@@ -139,7 +231,8 @@ def main(argv=None) -> dict:
         if rig not in RIGS:
             raise SystemExit(f"{rec}: dataset {rig!r}: allowed {', '.join(RIGS)}")
         recipe, channel = RIGS[rig]
-        data = training_set(recipe, cache, args.jobs, args.scenarios)
+        data = training_set(recipe, cache, args.jobs, args.scenarios, args.reuse)
+        results.setdefault("training sets", {})[data.name] = dataset_facts(data)
         trained = models(data, channel, cache)
         short = rig.split("_")[0]
         for model, (path, doc) in trained.items():
@@ -154,10 +247,13 @@ def main(argv=None) -> dict:
                 key = f"{short} {name}"
                 results.setdefault(key, {})[model] = scores(order[mask])
             results.setdefault(f"{short} simulated", {})[model] = doc.get("scores", doc.get("macro_f1"))
+        sev = severity(data, channel, cache, rec, truth, short)
+        if sev is not None:
+            results[f"{short} severity"] = sev
     print("\nSim-to-real (trained only on faultgen simulations; real recordings used only here, to score)")
     print(f"{'recordings':<22} {'model':<14} {'n':>3} {'accuracy':>9} {'macro-F1':>9} {'correct':>8}  recall")
     for key, by_model in results.items():
-        if key.endswith("simulated"):
+        if key.endswith(("simulated", "severity")) or key == "training sets":
             continue
         for model, s in by_model.items():
             recall = ", ".join(f"{c} {v:.2f}" for c, v in s["recall"].items())
@@ -168,6 +264,8 @@ def main(argv=None) -> dict:
             got = results[key]["rf"][metric]
             print(f"target {key}: {metric} >= {target:.2f}: rf {got:.2f} ({'met' if got >= target else 'not met'}), "
                   f"envelope rule {results[key]['envelope-rule'][metric]:.2f}")
+    for key in [k for k in results if k.endswith(" severity")]:
+        print_severity(key, results[key])
     figure = cache / "sim_to_real_confusion.png"
     plot(results, figure)
     print(f"confusion matrices: {figure}")
