@@ -28,7 +28,7 @@ Methods (``sampling.method``):
     how many scenarios are drawn.
 ``lhs``
     A Latin hypercube of ``sampling.scenarios`` points
-    (:class:`scipy.stats.qmc.LatinHypercube`), one dimension per key: every
+    (:class:`scipy.stats.qmc.LatinHypercube`'s, by :func:`latin_hypercube`), one dimension per key: every
     key's choices are taken (nearly) equally often, e.g. exactly
     ``scenarios / 4`` of each of four fault types when that divides.
 
@@ -490,6 +490,38 @@ def _finish(base, specs: dict, index: int, ft: str, row: dict, rng: np.random.Ge
     return Scenario(scenario_id=index, seed=seed, overrides=overrides, params=params)
 
 
+def latin_hypercube(seed: np.random.SeedSequence, d: int, n: int) -> np.ndarray:
+    """A Latin hypercube of ``n`` points in ``[0, 1)^d``: what
+    ``scipy.stats.qmc.LatinHypercube(d=d, rng=numpy.random.default_rng(seed)).random(n)``
+    gives (scipy 1.17: scrambled, strength 1, no optimisation), without importing
+    ``scipy.stats`` (0.3-0.6 s of the generating process's start, before any chunk is handed
+    out; tested equal, bit for bit).
+
+    scipy's engine draws from a child of the generator it is given (``seed.spawn(1)[0]``): the
+    offsets within the cells first (``uniform``, ``(n, d)``), then one shuffle of ``1 .. n`` per
+    dimension; point ``i`` of dimension ``j`` is ``(perm_j[i] - offset[i, j]) / n``.
+
+    Parameters
+    ----------
+    seed : numpy.random.SeedSequence
+        The hypercube's seed sequence (it is not changed: its child is made anew).
+    d, n : int
+        Dimensions and points.
+
+    Returns
+    -------
+    ndarray (n, d)
+    """
+    child = np.random.SeedSequence(seed.entropy, spawn_key=tuple(seed.spawn_key) + (seed.n_children_spawned,),
+                                   pool_size=seed.pool_size)
+    rng = np.random.Generator(np.random.PCG64(child))
+    offsets = rng.uniform(size=(n, d))
+    perms = np.tile(np.arange(1, n + 1), (d, 1))
+    for j in range(d):
+        rng.shuffle(perms[j, :])
+    return (perms.T - offsets) / n
+
+
 def sample_scenarios(recipe) -> list[Scenario]:
     """The scenarios of a dataset recipe (module docstring: grammar, methods, seeds).
 
@@ -524,10 +556,7 @@ def sample_scenarios(recipe) -> list[Scenario]:
         n = sampling["scenarios"]
         d = len(specs)
         if method == "lhs" and d > 0:
-            from scipy.stats import qmc
-
-            lhs_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
-            unit = qmc.LatinHypercube(d=d, rng=lhs_rng).random(n)
+            unit = latin_hypercube(np.random.SeedSequence(seed, spawn_key=(1,)), d, n)
         else:
             unit = None
         for i in range(n):

@@ -186,3 +186,18 @@ def test_bad_spaces_are_refused_in_one_line(space, method, n, pattern):
         make(method, space, scenarios=n)
     assert "\n" not in str(info.value)
     assert str(info.value).startswith("sampling error:")
+
+
+@pytest.mark.parametrize("d,n,seed", [(1, 1, 0), (5, 480, 2024), (3, 7, 11), (8, 1000, 2 ** 40)])
+def test_latin_hypercube_is_scipys(d, n, seed):
+    """The plan's hypercube is scipy.stats.qmc.LatinHypercube's, bit for bit (without importing
+    scipy.stats in the generating process), and leaves its seed sequence as it was."""
+    from scipy.stats import qmc
+
+    from faultgen.dataset.sampler import latin_hypercube
+
+    ss = np.random.SeedSequence(seed, spawn_key=(1,))
+    mine = latin_hypercube(ss, d, n)
+    assert ss.n_children_spawned == 0
+    ref = qmc.LatinHypercube(d=d, rng=np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))).random(n)
+    assert mine.shape == (n, d) and np.array_equal(mine, ref)
