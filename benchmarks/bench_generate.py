@@ -11,9 +11,10 @@ core and once on ``--jobs`` workers, and prints:
 * the profile as shares of ``cores x wall time``: the Newmark kernel (the solver's
   own clock, ``Signals.metadata["solver"]["wall_time_s"]``), the rest of
   ``simulate`` (mode set-up, decimation and output filters, noise, metadata), feature
-  extraction, Arrow/Parquet encoding in the workers, the rest of the chunks (recipe
-  validation, labels), and what is left: process and worker start, scheduling,
-  idle workers, consolidation (target: outside the kernel < 25 %);
+  extraction, Arrow/Parquet encoding in the workers, the System builds (each worker's
+  first scenario), the rest of the chunks (recipe validation, labels), and what is
+  left: process and worker start, the plan, scheduling, idle workers, consolidation
+  (target: outside the kernel < 25 %);
 * the peak resident memory of the generating process and of the largest worker for
   480 and 4,800 scenarios (features-only, short runs: ``--memory-duration``), which
   must not grow with the number of scenarios;
@@ -96,6 +97,7 @@ def run_generate(recipe_path: str, overrides: dict, jobs: int, code: Path = ROOT
     wall = s["total_wall_s"]
     busy = jobs * wall
     s.setdefault("encode_time_s", 0.0)        # not measured before issue #15 (part of the chunk rest)
+    s.setdefault("system_time_s", 0.0)        # not measured apart before (part of simulate)
     s.setdefault("peak_rss_bytes", 0)
     s.setdefault("worker_peak_rss_bytes", 0)
     worker = s["worker_time_s"]
@@ -103,7 +105,8 @@ def run_generate(recipe_path: str, overrides: dict, jobs: int, code: Path = ROOT
         "jobs": jobs, "dataset_bytes": ds_bytes, "load_average_start": load0,
         "load_average_end": os.getloadavg()[0],
         "kernel_share": s["integrator_time_s"] / busy,
-        "simulate_rest_share": (s["simulate_time_s"] - s["integrator_time_s"]) / busy,
+        "simulate_rest_share": (s["simulate_time_s"] - s["integrator_time_s"] - s["system_time_s"]) / busy,
+        "system_share": s["system_time_s"] / busy,
         "features_share": s["features_time_s"] / busy,
         "encode_share": s["encode_time_s"] / busy,
         "chunk_rest_share": (worker - s["simulate_time_s"] - s["features_time_s"] - s["encode_time_s"]) / busy,
@@ -183,11 +186,12 @@ def main(argv=None, quick: bool = False) -> dict:
     row("scenarios per hour", "scenarios_per_hour", ".0f")
     row("outside the kernel", "outside_kernel_share", ".1%", f"(target < {TARGET_OUTSIDE_KERNEL:.0%})")
     row("  simulate, not the kernel", "simulate_rest_share", ".1%", "(modes, filters, noise, metadata)")
+    row("  System build", "system_share", ".1%", "(each worker's first scenario; before: in the line above)")
     row("  feature extraction", "features_share", ".1%")
     row("  Arrow/Parquet encoding", "encode_share", ".1%", "(in the workers)")
     row("  rest of the chunks", "chunk_rest_share", ".1%", "(recipe validation, labels)")
     row("  start, scheduling, idle, merge", "start_idle_consolidate_share", ".1%",
-        "(imports, worker start, System build, consolidation)")
+        "(imports, plan, worker start, idle, consolidation)")
     row("steady state outside the kernel", "steady_outside_kernel_share", ".1%", "(in the chunks only)")
     row("consolidation [s]", "consolidate_time_s", ".2f", "(the final merge, in the generating process)")
     for r in (one, many):

@@ -85,7 +85,7 @@ def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, 
         when no scenario finished; ``channels`` (names); ``feature_config`` (the
         :func:`feature_config_doc` of the worker); ``timing`` (seconds of
         the chunk: wall, integrator, whole ``simulate`` calls (System build
-        included), feature extraction).
+        included), System build (or cache look-up), feature extraction, encoding).
     """
     try:
         from threadpoolctl import threadpool_limits
@@ -118,15 +118,18 @@ def _run_chunk(base, chunk_index, items) -> dict:
     output = base_recipe.section("output")
     store = bool(output["signals"])
     status, ok_ids, labels, feats, fs, channels = [], [], [], [], [], []
-    integ = feat_time = sim_time = 0.0
+    integ = feat_time = sim_time = system_time = 0.0
     names = simulated_channels(base_recipe)
     stored = None
     for sid, overrides in items:
         try:
             recipe = base_recipe.with_overrides(overrides)
             ts = time.perf_counter()
-            signals = simulate(build_system(recipe), recipe)
+            system = build_system(recipe)      # the worker's System (and modal basis), cached after its first
+            system_time += time.perf_counter() - ts
+            signals = simulate(system, recipe)
             sim_time += time.perf_counter() - ts
+            del system
             integ += float(signals.metadata.get("solver", {}).get("wall_time_s", 0.0))
             tf = time.perf_counter()
             row = extract(signals)     # from every simulated channel, before the storage selection
@@ -158,7 +161,7 @@ def _run_chunk(base, chunk_index, items) -> dict:
             "channels": stored if store else [], "simulated_channels": names, "pid": os.getpid(),
             "feature_config": feature_config_doc(),
             "timing": {"wall_s": time.perf_counter() - t0, "integrator_s": integ, "simulate_s": sim_time,
-                       "features_s": feat_time, "encode_s": time.perf_counter() - tw,
+                       "system_s": system_time, "features_s": feat_time, "encode_s": time.perf_counter() - tw,
                        "scenarios": len(items), "peak_rss_bytes": _peak_rss_bytes()}}
 
 
@@ -496,7 +499,8 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
         ``report`` (text), ``path``, ``scenarios``, ``ok``, ``failed``,
         ``computed`` (scenarios simulated in this call), ``wall_time_s``,
         ``integrator_time_s`` (Newmark kernel), ``simulate_time_s`` (whole
-        ``simulate`` calls), ``features_time_s``, ``encode_time_s`` (the chunks'
+        ``simulate`` calls, the System build included), ``system_time_s`` (the
+        System builds and cache look-ups in the workers), ``features_time_s``, ``encode_time_s`` (the chunks'
         Arrow/Parquet encoding in the workers), ``worker_time_s`` (summed over
         workers), ``consolidate_time_s`` (the final merge in this process),
         ``jobs``, ``backend``, ``peak_rss_bytes`` (this process) and
@@ -553,7 +557,8 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
                           f"{counts['failed']} failed); nothing to do",
                 "path": str(out), "scenarios": counts["scenarios"], "ok": counts["ok"],
                 "failed": counts["failed"], "computed": 0, "wall_time_s": time.perf_counter() - t_start,
-                "integrator_time_s": 0.0, "simulate_time_s": 0.0, "features_time_s": 0.0, "encode_time_s": 0.0,
+                "integrator_time_s": 0.0, "simulate_time_s": 0.0, "system_time_s": 0.0, "features_time_s": 0.0,
+                "encode_time_s": 0.0,
                 "consolidate_time_s": 0.0, "worker_time_s": 0.0,
                 "jobs": jobs,
                 "backend": backend}
@@ -588,7 +593,7 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
                              "seed": s.seed, "status": status, "error": error, "retried_steps": retried})
             table = w.scenarios_table(rows, param_keys, param_kinds)
             dd.write_chunk(k, w.table_to_ipc_bytes(table), res["features"], res["signals"])
-            for key in ("wall_s", "integrator_s", "simulate_s", "features_s", "encode_s"):
+            for key in ("wall_s", "integrator_s", "simulate_s", "system_s", "features_s", "encode_s"):
                 timing[key] += res["timing"].get(key, 0.0)
             worker_rss = max(worker_rss, res["timing"].get("peak_rss_bytes", 0))
             channels = res["channels"]
@@ -602,8 +607,8 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
     wall = wall_loop = time.perf_counter() - t_start
     generation = {"jobs": jobs, "backend": backend, "wall_time_s": wall, "computed": computed,
                   "worker_time_s": timing["wall_s"], "integrator_time_s": timing["integrator_s"],
-                  "simulate_time_s": timing["simulate_s"], "features_time_s": timing["features_s"],
-                  "encode_time_s": timing["encode_s"]}
+                  "simulate_time_s": timing["simulate_s"], "system_time_s": timing["system_s"],
+                  "features_time_s": timing["features_s"], "encode_time_s": timing["encode_s"]}
     from .reader import consolidate
 
     info = consolidate(dd, plan_doc, recipe, base, planned, param_keys, generation, channels,
@@ -623,6 +628,7 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
     return {"report": report, "path": str(out), "scenarios": counts["scenarios"], "ok": counts["ok"],
             "failed": counts["failed"], "computed": computed, "wall_time_s": wall,
             "integrator_time_s": timing["integrator_s"], "simulate_time_s": timing["simulate_s"],
-            "features_time_s": timing["features_s"], "encode_time_s": timing["encode_s"],
+            "system_time_s": timing["system_s"], "features_time_s": timing["features_s"],
+            "encode_time_s": timing["encode_s"],
             "worker_time_s": timing["wall_s"], "consolidate_time_s": wall - wall_loop, "jobs": jobs,
             "backend": backend, "worker_peak_rss_bytes": worker_rss, "peak_rss_bytes": _peak_rss_bytes()}

@@ -371,7 +371,10 @@ def _concat_sorted(tables: list):
         table = pa.concat_tables(tables)
     else:
         table = pa.concat_tables(tables, promote_options="default")
-    return table.sort_by("scenario_id").combine_chunks()
+    ids = to_numpy(table.column("scenario_id"))
+    if ids.size > 1 and not np.all(ids[1:] > ids[:-1]):   # the parts of one System come in order: no sort
+        table = table.sort_by("scenario_id")            # (pyarrow.compute: 0.05 s to import)
+    return table.combine_chunks()
 
 
 def read_features_parts(paths: Iterable[Path]):
