@@ -65,7 +65,8 @@ def _one_line(exc: BaseException) -> str:
     return f"{exc.__class__.__name__}: {text[0] if text else ''}".strip()
 
 
-def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, Mapping[str, Any]]]) -> dict:
+def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, Mapping[str, Any]]],
+              spill_dir: str | None = None) -> dict:
     """Simulate one chunk and encode its parts (runs in a worker process).
 
     Parameters
@@ -76,13 +77,19 @@ def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, 
         The chunk's number in the plan.
     items : list of (scenario_id, overrides)
         Its scenarios.
+    spill_dir : str, optional
+        A directory of the dataset this process can write to (a loky worker on the
+        generating machine): the signals part is written there as a temporary file
+        (:func:`faultgen.storage.is_temporary`, synced to disk) that the generating
+        process renames into place, instead of megabytes of bytes sent back to it.
 
     Returns
     -------
     dict
         ``chunk``, ``status`` (list of ``(scenario_id, "ok" | "failed", error, retried steps)``),
         ``features`` (Arrow IPC bytes) and ``signals`` (Parquet bytes), None
-        when no scenario finished; ``channels`` (names); ``feature_config`` (the
+        when no scenario finished; ``signals_file`` (with ``spill_dir``: the
+        temporary file of the signals part, and ``signals`` None); ``channels`` (names); ``feature_config`` (the
         :func:`feature_config_doc` of the worker); ``timing`` (seconds of
         the chunk: wall, integrator, whole ``simulate`` calls (System build
         included), System build (or cache look-up), feature extraction, encoding).
@@ -93,8 +100,8 @@ def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, 
         threadpool_limits = None
     if threadpool_limits is not None:
         with threadpool_limits(limits=1):
-            return _run_chunk(base, chunk_index, items)
-    return _run_chunk(base, chunk_index, items)  # pragma: no cover
+            return _run_chunk(base, chunk_index, items, spill_dir)
+    return _run_chunk(base, chunk_index, items, spill_dir)  # pragma: no cover
 
 
 #: what a run imports (faultgen.simulation imports them on first use): imported before a chunk's
@@ -104,7 +111,28 @@ _RUN_MODULES = ("faultgen.model.kinematics", "faultgen.model.system", "faultgen.
                 "faultgen.solver.newmark", "scipy.ndimage", "scipy.signal")
 
 
-def _run_chunk(base, chunk_index, items) -> dict:
+def _spill(directory: str, chunk_index: int, data: bytes) -> str:
+    """``data`` written to a new temporary file of ``directory`` (the name :func:`faultgen.storage.is_temporary`
+    recognises, removed by the next start of the dataset if it is never renamed), synced; its path."""
+    import tempfile
+
+    from ..storage import _umask
+
+    fd, tmp = tempfile.mkstemp(prefix=f".part-{chunk_index:05d}.parquet.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())   # what open() would give; mkstemp makes it private
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return tmp
+
+
+def _run_chunk(base, chunk_index, items, spill_dir=None) -> dict:
     from importlib import import_module
 
     from ..model.system import build_system
@@ -157,8 +185,11 @@ def _run_chunk(base, chunk_index, items) -> dict:
         if store:
             signals_bytes = w.table_to_parquet_bytes(
                 w.signals_table(ok_ids, labels, fs, channels, stored, output["sample_type"]), "signals")
+    signals_file = None
+    if signals_bytes is not None and spill_dir is not None:
+        signals_file, signals_bytes = _spill(spill_dir, chunk_index, signals_bytes), None
     return {"chunk": chunk_index, "status": status, "features": features_bytes, "signals": signals_bytes,
-            "channels": stored if store else [], "simulated_channels": names, "pid": os.getpid(),
+            "signals_file": signals_file, "channels": stored if store else [], "simulated_channels": names, "pid": os.getpid(),
             "feature_config": feature_config_doc(),
             "timing": {"wall_s": time.perf_counter() - t0, "integrator_s": integ, "simulate_s": sim_time,
                        "system_s": system_time, "features_s": feat_time, "encode_s": time.perf_counter() - tw,
@@ -370,10 +401,11 @@ class _Tasks:
             yield self.base, k, [(sid, dict(self.by_id[sid].scenario.overrides)) for sid in ids]
 
 
-def _run_local(tasks: _Tasks, jobs: int, executor=None) -> Iterable[dict]:
+def _run_local(tasks: _Tasks, jobs: int, executor=None, spill_dir: str | None = None) -> Iterable[dict]:
     """The chunks' results as they finish: in this process (one job or one chunk), else on loky
     workers (``executor``, or started now), at most ``2 jobs`` chunks handed out at a time (the
-    memory of a few chunks). An exception, or closing the generator, stops the workers (as joblib
+    memory of a few chunks). The workers write their signals parts to ``spill_dir``
+    (:func:`run_chunk`). An exception, or closing the generator, stops the workers (as joblib
     does)."""
     if jobs == 1 or len(tasks) <= 1:
         for t in tasks:
@@ -385,7 +417,7 @@ def _run_local(tasks: _Tasks, jobs: int, executor=None) -> Iterable[dict]:
     pending = iter(tasks)
     running = set()
     for t in pending:
-        running.add(executor.submit(run_chunk, *t))
+        running.add(executor.submit(run_chunk, *t, spill_dir))
         if len(running) >= 2 * jobs:
             break
     try:
@@ -395,7 +427,7 @@ def _run_local(tasks: _Tasks, jobs: int, executor=None) -> Iterable[dict]:
                 result = future.result()
                 nxt = next(pending, None)
                 if nxt is not None:
-                    running.add(executor.submit(run_chunk, *nxt))
+                    running.add(executor.submit(run_chunk, *nxt, spill_dir))
                 yield result
     except BaseException:
         for future in running:
@@ -582,7 +614,7 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
     worker_rss = 0
     try:
         results = _run_dask(tasks, jobs, scheduler, plan_doc["plan_hash"]) if backend == "dask" \
-            else _run_local(tasks, jobs, executor)
+            else _run_local(tasks, jobs, executor, str(dd.signals) if recipe["output.signals"] else None)
         for res in results:
             k = res["chunk"]
             rows = []
@@ -592,7 +624,8 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
                 rows.append({"scenario_id": sid, "labels": p.labels, "params": s.params,
                              "seed": s.seed, "status": status, "error": error, "retried_steps": retried})
             table = w.scenarios_table(rows, param_keys, param_kinds)
-            dd.write_chunk(k, w.table_to_ipc_bytes(table), res["features"], res["signals"])
+            dd.write_chunk(k, w.table_to_ipc_bytes(table), res["features"], res["signals"],
+                           signals_file=res.get("signals_file"))
             for key in ("wall_s", "integrator_s", "simulate_s", "system_s", "features_s", "encode_s"):
                 timing[key] += res["timing"].get(key, 0.0)
             worker_rss = max(worker_rss, res["timing"].get("peak_rss_bytes", 0))

@@ -585,9 +585,15 @@ class DatasetDir:
             atomic_write_text(self.plan_path, dumps(plan_doc, indent=1))
 
     def write_chunk(self, k: int, scenarios_bytes: bytes, features_bytes: bytes | None,
-                    signals_bytes: bytes | None) -> None:
-        """The chunk's files; the scenarios part last (it marks the chunk done)."""
-        if signals_bytes is not None:
+                    signals_bytes: bytes | None, signals_file: str | os.PathLike | None = None) -> None:
+        """The chunk's files; the scenarios part last (it marks the chunk done).
+
+        ``signals_file``: the signals part already written and synced by a worker, a temporary
+        file of :attr:`signals` (:func:`faultgen.dataset.runner.run_chunk`), renamed into place
+        (``signals_bytes`` is then None)."""
+        if signals_file is not None:
+            os.replace(signals_file, self.chunk_signals(k))
+        elif signals_bytes is not None:
             atomic_write_bytes(self.chunk_signals(k), signals_bytes)
         elif self.chunk_signals(k).exists():  # a previous attempt of this chunk
             self.chunk_signals(k).unlink()

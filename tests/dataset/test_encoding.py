@@ -169,3 +169,28 @@ def test_runs_and_joblib_keep_their_own_worker_pools(tiny_recipe, tmp_path):
     assert generate(tiny_recipe, tmp_path / "a", jobs=2, quiet=True)["ok"] == 12
     assert Parallel(n_jobs=2, backend="loky")(delayed(abs)(-i) for i in range(4)) == [0, 1, 2, 3]
     assert generate(tiny_recipe, tmp_path / "b", jobs=2, quiet=True)["ok"] == 12
+
+
+def test_a_worker_writes_its_signals_part_and_the_parent_renames_it(tiny_recipe, tmp_path):
+    """With a spill directory (loky workers) the signals part is a synced temporary file of the
+    dataset's signals directory, the same bytes as the part sent back; write_chunk renames it."""
+    from faultgen.dataset import runner
+    from faultgen.dataset.sampler import plan_scenarios
+    from faultgen.storage import is_temporary
+
+    base, pairs = plan_scenarios(tiny_recipe)
+    items = [(s.scenario_id, dict(s.overrides)) for s, _ in pairs[:2]]
+    sent = runner.run_chunk(base.to_dict(), 3, items)
+    dd = w.DatasetDir(tmp_path / "ds")
+    dd.signals.mkdir(parents=True)
+    spilled = runner.run_chunk(base.to_dict(), 3, items, str(dd.signals))
+    assert sent["signals_file"] is None and spilled["signals"] is None
+    path = spilled["signals_file"]
+    assert os.path.dirname(path) == str(dd.signals) and is_temporary(os.path.basename(path))
+    with open(path, "rb") as fh:
+        assert fh.read() == sent["signals"]
+    dd.scen_parts.mkdir(parents=True)
+    dd.feat_parts.mkdir(parents=True)
+    dd.write_chunk(3, b"scenarios", spilled["features"], None, signals_file=path)
+    assert not os.path.exists(path) and dd.chunk_signals(3).read_bytes() == sent["signals"]
+    assert dd.done_chunks() == {3}
