@@ -80,8 +80,8 @@ def run_chunk(base: Mapping[str, Any], chunk_index: int, items: list[tuple[int, 
     spill_dir : str, optional
         A directory of the dataset this process can write to (a loky worker on the
         generating machine): the signals part is written there as a temporary file
-        (:func:`faultgen.storage.is_temporary`, synced to disk) that the generating
-        process renames into place, instead of megabytes of bytes sent back to it.
+        (:func:`faultgen.storage.is_temporary`) that the generating process syncs and
+        renames into place, instead of megabytes of bytes sent back to it.
 
     Returns
     -------
@@ -113,7 +113,9 @@ _RUN_MODULES = ("faultgen.model.kinematics", "faultgen.model.system", "faultgen.
 
 def _spill(directory: str, chunk_index: int, data: bytes) -> str:
     """``data`` written to a new temporary file of ``directory`` (the name :func:`faultgen.storage.is_temporary`
-    recognises, removed by the next start of the dataset if it is never renamed), synced; its path."""
+    recognises, removed by the next start of the dataset if it is never renamed); its path. Not synced
+    here: the generating process syncs it before the rename (:meth:`DatasetDir.write_chunk`), so the
+    worker does not wait for the disk (1-2 % of its time)."""
     import tempfile
 
     from ..storage import _umask
@@ -122,8 +124,6 @@ def _spill(directory: str, chunk_index: int, data: bytes) -> str:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())   # what open() would give; mkstemp makes it private
     except BaseException:
         if os.path.exists(tmp):

@@ -588,10 +588,13 @@ class DatasetDir:
                     signals_bytes: bytes | None, signals_file: str | os.PathLike | None = None) -> None:
         """The chunk's files; the scenarios part last (it marks the chunk done).
 
-        ``signals_file``: the signals part already written and synced by a worker, a temporary
-        file of :attr:`signals` (:func:`faultgen.dataset.runner.run_chunk`), renamed into place
-        (``signals_bytes`` is then None)."""
+        ``signals_file``: the signals part already written by a worker, a temporary file of
+        :attr:`signals` (:func:`faultgen.dataset.runner.run_chunk`), synced to disk here and
+        renamed into place, as :func:`faultgen.storage.atomic_path` does (``signals_bytes`` is
+        then None)."""
         if signals_file is not None:
+            with open(signals_file, "rb+") as fh:
+                os.fsync(fh.fileno())
             os.replace(signals_file, self.chunk_signals(k))
         elif signals_bytes is not None:
             atomic_write_bytes(self.chunk_signals(k), signals_bytes)

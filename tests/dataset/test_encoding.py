@@ -172,7 +172,7 @@ def test_runs_and_joblib_keep_their_own_worker_pools(tiny_recipe, tmp_path):
 
 
 def test_a_worker_writes_its_signals_part_and_the_parent_renames_it(tiny_recipe, tmp_path):
-    """With a spill directory (loky workers) the signals part is a synced temporary file of the
+    """With a spill directory (loky workers) the signals part is a temporary file of the
     dataset's signals directory, the same bytes as the part sent back; write_chunk renames it."""
     from faultgen.dataset import runner
     from faultgen.dataset.sampler import plan_scenarios
