@@ -635,8 +635,8 @@ def _part_index(path) -> tuple[np.ndarray, Any, Any]:
 
     The names key is the part's raw JSON of feature names (bytes; the parts of one run carry the
     same bytes) or, for a part of an earlier version, the tuple of its feature column names.
-    :func:`write_features_parquet` keeps it per part and decodes each distinct key once (a list
-    of 3,380 names per part was ~0.2 MB of its index before).
+    :func:`write_features_parquet` keeps one object per distinct key and decodes it once (a list
+    of 3,380 names per part was ~0.2 MB of its index before, its JSON ~70 KB).
     """
     import pyarrow.ipc as ipc
 
@@ -683,7 +683,11 @@ def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray) 
     import pyarrow.parquet as pq
 
     pa = _pa()
-    index = [(p,) + _part_index(p) for p in paths]
+    index, keys = [], {}
+    for p in paths:
+        ids, key, head = _part_index(p)
+        index.append((p, ids, keys.setdefault(key, key), head))   # one names key object per distinct key
+    del keys
     # the feature names of each distinct names key (one for the parts of one run), decoded once
     named = {key: tuple(json.loads(key)) if isinstance(key, bytes) else key for key in {t[2] for t in index}}
     if not index or len(set(named.values())) != 1 or any(not head.equals(index[0][3]) for *_, head in index):
