@@ -86,7 +86,8 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, planned, param
     feat_paths = [p for p in (dd.chunk_features(k) for k in range(len(chunks))) if p.exists()]
     # streamed part by part (memory of one chunk, whatever the number of scenarios) when the
     # parts line up; else concatenated and sorted in memory
-    streamed = w.write_features_parquet(feat_paths, dd.root / "features.parquet", ok_ids) \
+    streamed_names: list = []
+    streamed = w.write_features_parquet(feat_paths, dd.root / "features.parquet", ok_ids, streamed_names) \
         if feat_paths else False
     feats = None if streamed else w.read_features_parts(feat_paths)
     if feats is None and not streamed:
@@ -104,8 +105,7 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, planned, param
         dd.signals.rmdir()
     write_parquet_atomic(scen, dd.root / "scenarios.parquet")
     if streamed:
-        feature_names = [c for c in pq.read_schema(dd.root / "features.parquet").names
-                         if c != "scenario_id" and c not in w.LABEL_COLUMNS]
+        feature_names = [c for c in streamed_names if c != "scenario_id" and c not in w.LABEL_COLUMNS]
     else:
         opts = dict(w.FEATURES_PARQUET_OPTIONS)
         write_parquet_atomic(feats, dd.root / "features.parquet", **opts)

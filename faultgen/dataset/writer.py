@@ -353,7 +353,10 @@ def read_features_part(path):
     if FEATURE_MATRIX in table.column_names and FEATURE_NAMES_KEY in meta:
         names = json.loads(meta[FEATURE_NAMES_KEY])
         col = table.column(FEATURE_MATRIX).combine_chunks()
-        values = to_numpy(col.flatten()).astype(np.float64, copy=False).reshape(table.num_rows, len(names))
+        # the rows' values (no null rows: NaN is a value), ``col.flatten()`` without pyarrow.compute
+        # (which flatten imports: 0.1 s of the consolidation)
+        flat = col.values.slice(col.offset * len(names), len(col) * len(names))
+        values = to_numpy(flat).astype(np.float64, copy=False).reshape(table.num_rows, len(names))
         return head, names, values
     names = table.column_names[n_head:]
     values = np.column_stack([to_numpy(table.column(j)).astype(np.float64, copy=False)
@@ -433,6 +436,18 @@ def table_to_ipc_bytes(table) -> bytes:
     return sink.getvalue().to_pybytes()
 
 
+def _list_values(arr) -> int:
+    """``len(arr.flatten())`` of a list array, from its offsets (``flatten`` imports pyarrow.compute,
+    0.1 s of a worker's start)."""
+    if len(arr) == 0:
+        return 0
+    offsets = arr.offsets                      # len(arr) + 1, of the array's own slice
+    n = int(offsets[len(arr)].as_py() - offsets[0].as_py())
+    if arr.null_count:                         # a null entry may span values that flatten leaves out
+        n -= sum(int(offsets[i + 1].as_py() - offsets[i].as_py()) for i in range(len(arr)) if not arr[i].is_valid)
+    return n
+
+
 def table_to_parquet_bytes(table, kind: str) -> bytes:
     """Encode a table as a Parquet file in memory (done by the workers; the writer only renames)."""
     import pyarrow.parquet as pq
@@ -441,7 +456,7 @@ def table_to_parquet_bytes(table, kind: str) -> bytes:
     if kind == "signals":
         list_fields = [f for f in table.schema if str(f.type).startswith("list")]
         list_cols = [f.name for f in list_fields]
-        row_bytes = max(1, sum(sum(len(c.flatten()) for c in table.column(f.name).chunks)
+        row_bytes = max(1, sum(sum(_list_values(c) for c in table.column(f.name).chunks)
                                * f.type.value_type.byte_width for f in list_fields) // max(1, table.num_rows))
         rows = max(1, min(table.num_rows, SIGNALS_ROW_GROUP_BYTES // row_bytes))
         pq.write_table(table, buf, compression="zstd", row_group_size=rows,
@@ -667,7 +682,8 @@ def _row_groups(lengths: list[int], n_columns: int) -> list[list[int]]:
     return groups
 
 
-def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray) -> bool:
+def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray,
+                           names_out: list | None = None) -> bool:
     """Stream the features parts (Arrow IPC) into one Parquet file, a row group per few parts.
 
     Memory stays that of one row group (:data:`FEATURES_ROW_GROUP_BYTES`) whatever the
@@ -679,6 +695,7 @@ def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray) 
     here). Done when the parts have the same features and their scenario ids, part after
     part, ascend and equal ``ok_ids`` (the usual case: one System, or parts whose id ranges do
     not interleave); returns False otherwise (nothing written: the caller concatenates in memory).
+    ``names_out``, a list, receives the feature names of the file written.
     """
     import pyarrow.parquet as pq
 
@@ -699,6 +716,8 @@ def write_features_parquet(paths: list[Path], target: Path, ok_ids: np.ndarray) 
     from ..storage import atomic_path
 
     names = list(named[index[0][2]])
+    if names_out is not None:
+        names_out[:] = names
     head_schema = index[0][3]
     del index, ids, named
     schema = pa.schema(list(head_schema) + [pa.field(n, pa.float64()) for n in names])

@@ -194,3 +194,10 @@ def test_a_worker_writes_its_signals_part_and_the_parent_renames_it(tiny_recipe,
     dd.write_chunk(3, b"scenarios", spilled["features"], None, signals_file=path)
     assert not os.path.exists(path) and dd.chunk_signals(3).read_bytes() == sent["signals"]
     assert dd.done_chunks() == {3}
+
+
+def test_list_lengths_without_pyarrow_compute():
+    """The signals row-group size counts a list column's values from its offsets, as flatten() does."""
+    whole = pa.array([[1.0, 2.0], [3.0], [], [4.0, 5.0, 6.0]], pa.list_(pa.float32()))
+    for arr in (whole, whole.slice(1, 3), whole.slice(4), pa.array([[1.0], None, [2.0, 3.0]], pa.list_(pa.float32()))):
+        assert w._list_values(arr) == len(arr.flatten())
