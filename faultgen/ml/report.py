@@ -185,11 +185,17 @@ def train_text(ev: dict, meta: dict) -> str:
     if imp:
         top = ", ".join(f"{r['name']} {r['importance']:.2f}" for r in imp["by_kind"][:5])
         lines.append(f"  most important feature kinds (macro-F1 drop): {top}")
+    return _closing_lines(lines, ev, meta, "every model type", "macro-F1",
+                          lambda v: f"{v['macro_f1']:.3f}", "all rows")
+
+
+def _closing_lines(lines: list, ev: dict, meta: dict, who: str, metric: str, value, rows: str) -> str:
+    """``lines`` and the last two of a training summary (every model type's score, where the model went)."""
     others = ev.get("models") or {}
     if len(others) > 1:
-        lines.append("  every model type on the same split and columns (macro-F1): "
-                     + ", ".join(f"{k} {v['macro_f1']:.3f}" for k, v in others.items()))
-    lines.append(f"model refit on all rows, saved to {meta['model_dir']} (report.md, model.joblib, model.json)")
+        lines.append(f"  {who} on the same split and columns ({metric}): "
+                     + ", ".join(f"{k} {value(v)}" for k, v in others.items()))
+    lines.append(f"model refit on {rows}, saved to {meta['model_dir']} (report.md, model.joblib, model.json)")
     return "\n".join(lines)
 
 
@@ -314,12 +320,8 @@ def severity_text(ev: dict, meta: dict) -> str:
     for k, r in ev.get("per_fault_type", {}).items():
         lines.append(f"  {k:>6} ({r['n']}): Spearman {_num(r['spearman'])}, MAE {_mm(r['mae_m'])} mm, median "
                      f"relative error {_num(r['median_relative_error'])}")
-    others = ev.get("models") or {}
-    if len(others) > 1:
-        lines.append("  every regressor on the same split and columns (Spearman): "
-                     + ", ".join(f"{k} {_num(v['spearman'])}" for k, v in others.items()))
-    lines.append(f"model refit on all faulty rows, saved to {meta['model_dir']} (report.md, model.joblib, model.json)")
-    return "\n".join(lines)
+    return _closing_lines(lines, ev, meta, "every regressor", "Spearman", lambda v: _num(v["spearman"]),
+                          "all faulty rows")
 
 
 def severity_predict_text(result: dict) -> str:
