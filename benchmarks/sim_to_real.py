@@ -28,14 +28,17 @@ Protocol (README, "Sim-to-real"):
 
 Run: ``python benchmarks/sim_to_real.py --recordings PATH [PATH ...] [--cache DIR]`` or
 ``make sim2real REAL=DIR`` (every ``*.parquet`` of DIR). The training sets are cached in
-``--cache`` (default ``data/sim2real``) and reused; ``--reuse`` takes a complete cached
-training set as it is, without asking ``faultgen generate`` (which refuses a cache made from
-an older state of the recipe or its schema), and records its fingerprint in the results.
+``--cache`` (default ``data/sim2real``) and reused while they are of the same recipe and
+faultgen; one that ``faultgen generate --resume`` refuses (made from an older state of the
+recipe, its schema or the sampler) is moved to ``<name>.stale`` and generated afresh.
+``--reuse`` takes a complete cached training set as it is, without asking ``faultgen
+generate``, and records its fingerprint in the results.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -57,6 +60,10 @@ CLASSES = ["none", "inner", "outer", "ball"]
 TARGETS = {"cwru all": ("macro_f1", 0.80), "cwru diagnosable": ("accuracy", 0.97), "mfpt all": ("accuracy", 0.93)}
 
 
+#: what ``generate --resume`` says of a cached training set of another recipe or scenario plan
+STALE_CACHE_MESSAGES = ("was made from another recipe", "has another scenario plan")
+
+
 def faultgen(*args: str) -> str:
     """Run the faultgen CLI of this checkout; its stdout."""
     out = subprocess.run([sys.executable, "-m", "faultgen.cli", *args], cwd=ROOT, capture_output=True, text=True)
@@ -74,7 +81,20 @@ def training_set(recipe: str, cache: Path, jobs: int, scenarios: int | None, reu
     args = ["generate", recipe, "--out", str(out), "--jobs", str(jobs), "--resume", "--quiet"]
     if scenarios:
         args += ["--set", f"sampling.scenarios={scenarios}"]
-    faultgen(*args)
+    try:
+        faultgen(*args)
+    except SystemExit as e:
+        # a cache of an older recipe or faultgen (generate --resume refuses it): moved aside, never
+        # deleted, and generated afresh
+        if not any(m in str(e) for m in STALE_CACHE_MESSAGES):
+            raise
+        stale = out.with_name(out.name + ".stale")
+        if stale.exists():
+            shutil.rmtree(stale)
+        out.rename(stale)
+        print(f"{out}: made from another recipe or faultgen version; moved to {stale}, generating afresh",
+              file=sys.stderr)
+        faultgen(*args)
     return out
 
 
