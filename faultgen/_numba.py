@@ -36,6 +36,7 @@ import functools
 import hashlib
 import inspect
 import os
+import sys
 from pathlib import Path
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
@@ -111,10 +112,23 @@ def single_threaded_blas():
     per worker) and in the main process (all cores) differ in the last bits —
     and so would the datasets. The matrices here are small (~250 DOF): one
     thread is as fast.
-    """
-    from threadpoolctl import threadpool_limits
 
-    return threadpool_limits(1, user_api="blas")
+    The controller of threadpoolctl's scan of the process's shared libraries (a
+    millisecond or more, paid at every call of ``threadpool_limits``; several per run
+    before) is kept until a module has been imported since (a new BLAS comes with a
+    new extension module).
+    """
+    controller, n_modules = _BLAS_CONTROLLER
+    if controller is None or n_modules != len(sys.modules):
+        from threadpoolctl import ThreadpoolController
+
+        controller = ThreadpoolController()
+        _BLAS_CONTROLLER[:] = [controller, len(sys.modules)]
+    return controller.limit(limits=1, user_api="blas")
+
+
+#: the threadpoolctl controller of :func:`single_threaded_blas` and ``len(sys.modules)`` when it was made
+_BLAS_CONTROLLER: list = [None, -1]
 
 
 def kernel_modules(package_dir: str | Path | None = None) -> tuple[str, ...]:

@@ -14,12 +14,12 @@ Band limit: see :func:`band_limit_hz` — 2 kHz at the default settings
 from __future__ import annotations
 
 import math
-import sys
 from typing import TYPE_CHECKING, Any, Mapping, NamedTuple
 
 import numpy as np
 
 from . import __version__
+from ._numba import single_threaded_blas
 from .errors import InputError
 from .recipe import Recipe
 from .signals import SCHEMA_VERSION, Signals, channel_names
@@ -114,27 +114,6 @@ def _own_fingerprint(system: sysmod.System) -> str:
     if fp is None:
         fp = system._cache[key] = system.recipe.system_fingerprint()
     return fp
-
-
-#: the threadpoolctl controller of :func:`_single_threaded_blas` and ``len(sys.modules)`` when it was made
-_BLAS_CONTROLLER: list = [None, -1]
-
-
-def _single_threaded_blas():
-    """Context manager: BLAS/LAPACK on one thread (:func:`faultgen._numba.single_threaded_blas`: the
-    same bits in every process, whatever its thread count).
-
-    The same limit, without threadpoolctl's scan of the process's shared libraries at every run (a
-    millisecond or more; several per run before): the controller found by one scan is kept until a
-    module has been imported since (a new BLAS comes with a new extension module).
-    """
-    controller, n_modules = _BLAS_CONTROLLER
-    if controller is None or n_modules != len(sys.modules):
-        from threadpoolctl import ThreadpoolController
-
-        controller = ThreadpoolController()
-        _BLAS_CONTROLLER[:] = [controller, len(sys.modules)]
-    return controller.limit(limits=1, user_api="blas")
 
 
 class _SensorChain(NamedTuple):
@@ -373,7 +352,7 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
     system, recipe = _resolve(recipe_or_system, scenario)
     # children 0, 1 as in the first version (ball phases, noise); 2 the cage jitter; 3 the sensors
     seeds = np.random.SeedSequence(recipe["simulation.seed"]).spawn(4)
-    with _single_threaded_blas():  # the same bits in every process, whatever its thread count
+    with single_threaded_blas():  # the same bits in every process, whatever its thread count
         settle = modal.settle_time_s(system, recipe)
         sensors = _sensor_chains(recipe, settle)
         pre = max((s.pre_roll for s in sensors), default=0)

@@ -22,7 +22,7 @@ from typing import Any, Mapping
 import numpy as np
 
 __all__ = ["json_safe", "json_restore", "dumps", "atomic_write_bytes", "atomic_write_text",
-           "write_parquet_atomic", "is_temporary"]
+           "write_parquet_atomic", "is_temporary", "atomic_path", "new_temporary", "commit_temporary"]
 
 
 
@@ -59,24 +59,39 @@ def dumps(obj: Any, **kwargs) -> str:
     return json.dumps(json_safe(obj), allow_nan=False, **kwargs)
 
 
+def new_temporary(directory: str | os.PathLike, name: str) -> Path:
+    """A new empty temporary file for ``directory/name``, in ``directory``: hidden, named as
+    :func:`is_temporary` recognises (``.name.XXXX.tmp``, so that a run that never renames it
+    leaves a file the next start removes), private until :func:`commit_temporary`."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
+    os.close(fd)
+    return Path(tmp)
+
+
+def commit_temporary(tmp: str | os.PathLike, path: str | os.PathLike) -> None:
+    """Give the written temporary file ``tmp`` the permissions ``open()`` would have (mkstemp makes
+    it private), sync it to disk and rename it onto ``path`` (atomic on POSIX and Windows)."""
+    os.chmod(tmp, 0o666 & ~_umask())
+    with open(tmp, "rb+") as fh:
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike):
-    """A temporary file beside ``path`` to write to; on success it is synced to disk and renamed onto
-    ``path`` (atomic on POSIX and Windows), on any exception deleted: ``path`` is the old file or the
-    new one, never a part."""
+    """A temporary file beside ``path`` to write to (:func:`new_temporary`); on success it is synced
+    to disk and renamed onto ``path`` (:func:`commit_temporary`), on any exception deleted: ``path``
+    is the old file or the new one, never a part."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    tmp = new_temporary(path.parent, path.name)
     try:
-        yield Path(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())  # what open() would give; mkstemp makes it private
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        yield tmp
+        commit_temporary(tmp, path)
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        if tmp.exists():
+            tmp.unlink()
         raise
 
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from faultgen import simulation
+from faultgen._numba import single_threaded_blas
 from faultgen.model.faults import fault_inputs
 from faultgen.model.system import build_system
 from faultgen.recipe import load_recipe
@@ -25,7 +26,7 @@ def _assert_same_model(a, b):
 
 
 def _prepare(system, recipe, faults):
-    with simulation._single_threaded_blas():     # as simulate runs it
+    with single_threaded_blas():     # as simulate runs it
         return modal.prepare(system, recipe, faults)
 
 
@@ -106,9 +107,9 @@ def test_single_threaded_blas_limits_and_restores():
         return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
 
     before = blas()
-    with simulation._single_threaded_blas():
+    with single_threaded_blas():
         assert set(blas()) <= {1}
-        with simulation._single_threaded_blas():     # nested, and from the kept controller
+        with single_threaded_blas():     # nested, and from the kept controller
             assert set(blas()) <= {1}
     assert blas() == before
 

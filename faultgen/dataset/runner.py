@@ -111,36 +111,38 @@ _RUN_MODULES = ("faultgen.model.kinematics", "faultgen.model.system", "faultgen.
                 "faultgen.solver.newmark", "scipy.ndimage", "scipy.signal")
 
 
+def _init_worker() -> None:
+    """The imports of a run (a second or two): a loky worker's start, while the parent still plans,
+    and the start of a chunk (nothing left to import in a worker)."""
+    from importlib import import_module
+
+    for name in _RUN_MODULES:
+        import_module(name)
+
+
 def _spill(directory: str, chunk_index: int, data: bytes) -> str:
-    """``data`` written to a new temporary file of ``directory`` (the name :func:`faultgen.storage.is_temporary`
-    recognises, removed by the next start of the dataset if it is never renamed); its path. Not synced
-    here: the generating process syncs it before the rename (:meth:`DatasetDir.write_chunk`), so the
-    worker does not wait for the disk (1-2 % of its time)."""
-    import tempfile
+    """``data`` written to a new temporary file of ``directory`` (:func:`faultgen.storage.new_temporary`:
+    removed by the next start of the dataset if it is never renamed); its path. Not synced here: the
+    generating process syncs and renames it (:meth:`DatasetDir.write_chunk`,
+    :func:`faultgen.storage.commit_temporary`), so the worker does not wait for the disk (1-2 % of
+    its time)."""
+    from ..storage import new_temporary
 
-    from ..storage import _umask
-
-    fd, tmp = tempfile.mkstemp(prefix=f".part-{chunk_index:05d}.parquet.", suffix=".tmp", dir=directory)
+    tmp = new_temporary(directory, f"part-{chunk_index:05d}.parquet")
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())   # what open() would give; mkstemp makes it private
+        tmp.write_bytes(data)
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        tmp.unlink(missing_ok=True)
         raise
-    return tmp
+    return str(tmp)
 
 
 def _run_chunk(base, chunk_index, items, spill_dir=None) -> dict:
-    from importlib import import_module
-
     from ..model.system import build_system
     from ..recipe import recipe_from_dict
     from ..simulation import scenario_labels, simulate, simulated_channels
 
-    for name in _RUN_MODULES:
-        import_module(name)
+    _init_worker()      # done already in a loky worker; in this process, before the chunk's clock starts
     t0 = time.perf_counter()
     base_recipe = recipe_from_dict(base)
     output = base_recipe.section("output")
@@ -319,14 +321,6 @@ def _import_distributed():
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
                 "VECLIB_MAXIMUM_THREADS", "NUMBA_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 _IDLE_WORKER_TIMEOUT_S = 300
-
-
-def _init_worker() -> None:
-    """A loky worker's start: the imports of a run (a second or two), while the parent still plans."""
-    from importlib import import_module
-
-    for name in _RUN_MODULES:
-        import_module(name)
 
 
 #: this process's pool of loky workers and its size, kept for the next run (None: none yet)

@@ -46,7 +46,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from ..errors import InputError
-from ..storage import atomic_write_bytes, atomic_write_text, dumps, is_temporary, json_restore
+from ..storage import atomic_write_bytes, atomic_write_text, commit_temporary, dumps, is_temporary, json_restore
 
 __all__ = ["LABEL_COLUMNS", "DatasetDir", "label_schema", "features_table", "features_part", "signals_table",
            "table_to_parquet_bytes", "table_to_ipc_bytes", "scenarios_table", "atomic_write_bytes",
@@ -605,12 +605,10 @@ class DatasetDir:
 
         ``signals_file``: the signals part already written by a worker, a temporary file of
         :attr:`signals` (:func:`faultgen.dataset.runner.run_chunk`), synced to disk here and
-        renamed into place, as :func:`faultgen.storage.atomic_path` does (``signals_bytes`` is
+        renamed into place (:func:`faultgen.storage.commit_temporary`; ``signals_bytes`` is
         then None)."""
         if signals_file is not None:
-            with open(signals_file, "rb+") as fh:
-                os.fsync(fh.fileno())
-            os.replace(signals_file, self.chunk_signals(k))
+            commit_temporary(signals_file, self.chunk_signals(k))
         elif signals_bytes is not None:
             atomic_write_bytes(self.chunk_signals(k), signals_bytes)
         elif self.chunk_signals(k).exists():  # a previous attempt of this chunk

@@ -295,9 +295,9 @@ def train_severity(dir, split: str = "speed", out=None, model: str = "rf", *, ch
     from ..dataset import load_dataset
     from .evaluation import thread_limit
     from .feature_sets import select_feature_set
-    from .report import severity_figure, severity_markdown, severity_text
-    from .store import write_model_dir
-    from .training import _select_channels, model_facts
+    from .report import _num, severity_figure, severity_markdown, severity_text
+    from .store import check_model_out, write_model_dir
+    from .training import UNVERIFIED_CONFIG_WARNING, _select_channels, model_facts, usable_columns
 
     t0 = time.perf_counter()
     if model not in REGRESSORS:
@@ -323,15 +323,10 @@ def train_severity(dir, split: str = "speed", out=None, model: str = "rf", *, ch
     if np.unique(sizes).size < 2:
         raise InputError(f"--target {SEVERITY_TARGET}: {dir} has one defect size ({sizes[0]:.4g} m) among its faulty "
                          "rows; allowed a dataset that samples fault.size_m")
-    out = Path(out) if out is not None else Path(ds.path) / "models" / f"{SEVERITY_TARGET}-{model}"
-    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "model.json").is_file())):
-        raise InputError(f"--out {out}: exists and is not a faultgen model directory; give a new or empty one")
+    out = check_model_out(out if out is not None else Path(ds.path) / "models" / f"{SEVERITY_TARGET}-{model}")
     available = ds.channels
     feats = select_feature_set(_select_channels(feature_columns(table), channels, available), feature_set)
-    finite = np.isfinite(sub[feats].to_numpy(dtype=np.float64))
-    never = [f for f, ok in zip(feats, finite.any(axis=0)) if not ok]
-    sometimes_nan = [f for f, ok, a in zip(feats, finite.all(axis=0), finite.any(axis=0)) if a and not ok]
-    feats = [f for f, ok in zip(feats, finite.any(axis=0)) if ok]
+    feats, never, sometimes_nan = usable_columns(sub, feats)
 
     ev = evaluate_severity(sub, split, model, features=feats, random_state=random_state)
     ev["feature_set"] = feature_set
@@ -364,7 +359,7 @@ def train_severity(dir, split: str = "speed", out=None, model: str = "rf", *, ch
 
     def extra(tmp: Path):
         severity_figure(tmp / figure, ev["_y_true"], ev["_y_pred"], ev["_fault_type"],
-                        f"{SEVERITY_TARGET}, {model}, split {split}: Spearman {_fmt(ev['spearman'])}")
+                        f"{SEVERITY_TARGET}, {model}, split {split}: Spearman {_num(ev['spearman'])}")
         (tmp / "report.md").write_text(severity_markdown(ev, meta, figure))
 
     write_model_dir(out, final, feats, [], meta, extra)
@@ -373,14 +368,9 @@ def train_severity(dir, split: str = "speed", out=None, model: str = "rf", *, ch
                    "feature_config_verified": facts.feature_config_verified, "timing_s": time.perf_counter() - t0})
     text = severity_text(ev, meta)
     if not facts.feature_config_verified:
-        text += ("\nwarning: the dataset's feature columns are not those of the stored FeatureConfig; "
-                 "predictions on signals may be refused")
+        text += UNVERIFIED_CONFIG_WARNING
     result["report"] = text
     return result
-
-
-def _fmt(v, digits: int = 3) -> str:
-    return "n/a" if v is None else f"{v:.{digits}f}"
 
 
 def segment_sizes(model, rows: list[dict]) -> dict:

@@ -25,9 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..storage import json_restore, json_safe
+from ..storage import _umask, json_restore, json_safe
 
-__all__ = ["MODEL_FORMAT", "Model", "load_model", "write_model_dir", "feature_config_to_dict",
+__all__ = ["MODEL_FORMAT", "Model", "load_model", "check_model_out", "write_model_dir", "feature_config_to_dict",
            "feature_config_from_dict", "json_safe"]
 
 MODEL_FORMAT = 1
@@ -133,6 +133,25 @@ def load_model(model_dir) -> Model:
                  classes=list(blob["classes"]), meta=json_restore(meta))
 
 
+def check_model_out(out) -> Path:
+    """``out`` as a Path, if a model may be written there: new, an empty directory or a model directory
+    (replaced). Checked before training (no work for a refused ``--out``) and again when writing.
+
+    Raises
+    ------
+    InputError
+        ``out`` is a file, or a non-empty directory that is not a model directory.
+    """
+    out = Path(out)
+    if out.exists():
+        if not out.is_dir():
+            raise InputError(f"--out {out}: exists and is not a directory")
+        if any(out.iterdir()) and not (out / META_FILE).is_file():
+            raise InputError(f"--out {out}: a non-empty directory that is not a faultgen model directory; "
+                             "give a new or empty directory")
+    return out
+
+
 def write_model_dir(out, pipeline, features: list, classes: list, meta: dict, extra_files) -> Path:
     """Write a model directory atomically.
 
@@ -150,18 +169,10 @@ def write_model_dir(out, pipeline, features: list, classes: list, meta: dict, ex
     """
     import joblib
 
-    out = Path(out)
-    if out.exists():
-        if not out.is_dir():
-            raise InputError(f"--out {out}: exists and is not a directory")
-        if any(out.iterdir()) and not (out / META_FILE).is_file():
-            raise InputError(f"--out {out}: a non-empty directory that is not a faultgen model directory; "
-                             "give a new or empty directory")
+    out = check_model_out(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; a model directory is not
+    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; a model directory is not
     try:
         joblib.dump({"format": MODEL_FORMAT, "pipeline": pipeline, "features": list(features),
                      "classes": list(classes)}, tmp / MODEL_FILE, compress=3)

@@ -248,6 +248,23 @@ def model_facts(ds, table, feats: list[str], available: list[str]) -> ModelFacts
         provenance=prov)
 
 
+def usable_columns(table, feats: list[str]) -> tuple[list[str], list[str], list[str]]:
+    """``(kept, never, sometimes_nan)`` of the feature columns ``feats`` of ``table``: the columns with a
+    finite value in some row (an all-NaN column teaches nothing), those without, and the kept ones
+    with a non-finite value in some row (the model's imputation fills them)."""
+    finite = np.isfinite(table[feats].to_numpy(dtype=np.float64))
+    some = finite.any(axis=0)
+    kept = [f for f, ok in zip(feats, some) if ok]
+    never = [f for f, ok in zip(feats, some) if not ok]
+    sometimes_nan = [f for f, ok in zip(kept, finite[:, some].all(axis=0)) if not ok]
+    return kept, never, sometimes_nan
+
+
+#: the line a training report ends with when the dataset's feature columns are not its FeatureConfig's
+UNVERIFIED_CONFIG_WARNING = ("\nwarning: the dataset's feature columns are not those of the stored FeatureConfig; "
+                             "predictions on signals may be refused")
+
+
 def train(dir, target: str = "fault_type", split: str = "speed", out=None, model: str = "rf", *,
           channels=None, feature_set: str = "diagnostic", compare: bool = True, importance: bool = True,
           random_state: int = 0) -> dict:
@@ -304,7 +321,7 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
     """
     from ..dataset import load_dataset
     from .report import confusion_figure, importance_figure, train_markdown, train_text
-    from .store import write_model_dir
+    from .store import check_model_out, write_model_dir
 
     t0 = time.perf_counter()
     if target == SEVERITY_TARGET:
@@ -322,9 +339,7 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
     table = ds.features
     if len(table) == 0:
         raise InputError(f"{dir}: the dataset has no finished scenario")
-    out = Path(out) if out is not None else Path(ds.path) / "models" / f"{target}-{model}"
-    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "model.json").is_file())):
-        raise InputError(f"--out {out}: exists and is not a faultgen model directory; give a new or empty one")
+    out = check_model_out(out if out is not None else Path(ds.path) / "models" / f"{target}-{model}")
     info = ds.info
     available = ds.channels
     feats = feature_columns(table)
@@ -340,11 +355,7 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
         feature_set = model
     else:
         feats = select_feature_set(feats, feature_set)
-    X_all = table[feats].to_numpy(dtype=np.float64)
-    finite = np.isfinite(X_all)
-    never = [f for f, ok in zip(feats, finite.any(axis=0)) if not ok]
-    feats = [f for f, ok in zip(feats, finite.any(axis=0)) if ok]  # all-NaN columns teach nothing
-    sometimes_nan = [f for f, ok in zip(feats, finite[:, finite.any(axis=0)].all(axis=0)) if not ok]
+    feats, never, sometimes_nan = usable_columns(table, feats)
     y = check_target(table, target)
     if model in RULE_MODELS:
         from .envelope_rule import RULE_CLASSES
@@ -419,7 +430,6 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
         text += (f"\n  reference, {name} (training-free, channel {r['channel']}, same split): macro-F1 "
                  f"{r['macro_f1']:.3f}, accuracy {r['accuracy']:.3f}")
     if not cfg_verified:
-        text += ("\nwarning: the dataset's feature columns are not those of the stored FeatureConfig; "
-                 "predictions on signals may be refused")
+        text += UNVERIFIED_CONFIG_WARNING
     result["report"] = text
     return result
