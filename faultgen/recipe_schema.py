@@ -76,6 +76,11 @@ SECTIONS: dict[str, dict[str, Key]] = {
     "operating": {
         "input_speed_hz": Key("float", 20.0, "a number in (0, 500]", lambda x: 0 < x <= 500,
                               doc="speed of the input (driven) shaft, Hz"),
+        "speed_reading_error_fraction": Key(
+            "float", 0.0, "a number in [-0.05, 0.05]", lambda x: -0.05 <= x <= 0.05,
+            doc="relative error of the speed a user reads for the run (tachometer, nameplate, a speed "
+                "noted by hand): the features and Signals.metadata['machine'] take the machine's "
+                "frequencies at input_speed_hz x (1 + this); the dynamics run at input_speed_hz"),
         "input_torque_nm": Key("float", 300.0, "a number in [0, 1e5]", lambda x: 0 <= x <= 1e5,
                                doc="driving torque on the input shaft, N m"),
         "input_shaft": Key("name", "", "the name of a shaft (empty: the first shaft)",

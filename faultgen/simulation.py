@@ -338,7 +338,9 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
         32 float32 channels (``b1_x_m`` ... ``b4_axial_force_n``) at
         ``simulation.fs_hz``, ``simulation.duration_s`` long, starting after
         ``simulation.settle_s``; metadata with the recipe, the labels, the
-        machine frequencies, the fault's expected lines and solver statistics.
+        machine frequencies at the speed a user reads for the run
+        (``operating.speed_reading_error_fraction``, docs/model.md §15.7; what
+        the features search), the fault's expected lines and solver statistics.
 
     Raises
     ------
@@ -367,7 +369,7 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
     metadata = {
         "recipe": recipe.to_dict(),
         "scenario": scenario_labels(recipe),
-        "machine": kinematics.machine_frequencies(recipe),
+        "machine": kinematics.reported_machine_frequencies(recipe),
         "fault_lines": kinematics.fault_lines(recipe),
         "solver": {**info, "settle_s": settle},
         "faultgen_version": __version__,

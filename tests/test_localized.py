@@ -106,6 +106,28 @@ def test_impact_interval_is_one_over_bpfo_within_the_slip():
     assert abs(lag - 1.0 / m["ball_pass_outer_hz"]) > 0.5 / fs  # the slip is seen: not the no-slip interval
 
 
+def test_a_speed_reading_error_moves_the_searched_kinematics_not_the_dynamics():
+    """The features search the lines of the speed a user reads; the machine turns at its own speed.
+
+    Reference: the CWRU data centre's 6205 factor BPFO = 3.5848 fr (Z/2 (1 - d/D), d = 0.3126 in,
+    D = 1.537 in); a reading error e gives 3.5848 fr (1 + e) in the metadata the features read,
+    while the simulated signal, the physics, is that of fr.
+    """
+    sets = {"fault.type": "outer", "simulation.duration_s": 0.1}
+    exact = faultgen.simulate(faultgen.load_recipe("cwru", sets))
+    read = faultgen.simulate(faultgen.load_recipe("cwru", {**sets, "operating.speed_reading_error_fraction": 0.004}))
+    for name, x in exact.channels.items():
+        np.testing.assert_array_equal(read.channels[name], x, err_msg=name)
+    fr = faultgen.load_recipe("cwru")["operating.input_speed_hz"]
+    de_exact, de_read = exact.metadata["machine"]["bearings"]["DE"], read.metadata["machine"]["bearings"]["DE"]
+    assert de_exact["ball_pass_outer_hz"] == pytest.approx(3.5848 * fr, rel=1e-4)
+    assert de_read["ball_pass_outer_hz"] == pytest.approx(3.5848 * fr * 1.004, rel=1e-4)
+    assert read.metadata["machine"]["input_shaft_hz"] == pytest.approx(fr * 1.004, rel=1e-12)
+    f_exact, f_read = faultgen.extract_features(exact), faultgen.extract_features(read)
+    assert f_exact.keys() == f_read.keys()
+    assert any(f_exact[k] != f_read[k] for k in f_exact if "__diag__outer" in k)
+
+
 @pytest.mark.slow
 def test_kurtosis_and_line_grow_with_the_spall_size():
     healthy = kurtosis(run(**{"fault.type": "none"})[0])

@@ -56,6 +56,7 @@ BAD = [
     ({"operating": {"input_speed_hz": 0.0}}, "operating.input_speed_hz = 0.0"),
     ({"operating": {"input_speed_hz": -20.0}}, "operating.input_speed_hz = -20.0"),
     ({"operating": {"input_speed_hz": "fast"}}, 'operating.input_speed_hz = "fast"'),
+    ({"operating": {"speed_reading_error_fraction": 0.1}}, "operating.speed_reading_error_fraction = 0.1"),
     ({"shafts": {"length_m": -0.85}}, "shafts.length_m = -0.85"),
     ({"shafts": {"input_diameter_m": 0.0}}, "shafts.input_diameter_m = 0.0"),
     ({"shafts": {"gear_position_m": 1.2}}, "shafts.gear_position_m = 1.2"),

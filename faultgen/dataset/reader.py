@@ -252,7 +252,7 @@ class Dataset:
         channels = {n: _decoded(table, n, 0) for n in names}
         recipe = self.scenario_recipe(scenario_id)
         meta = {"recipe": recipe.to_dict(), "scenario": scenario_labels(recipe),
-                "machine": kinematics.machine_frequencies(recipe), "fault_lines": kinematics.fault_lines(recipe),
+                "machine": kinematics.reported_machine_frequencies(recipe), "fault_lines": kinematics.fault_lines(recipe),
                 "faultgen_version": __version__, "schema_version": SCHEMA_VERSION,
                 "dataset": str(self.path), "scenario_id": int(scenario_id)}
         return Signals(channels=channels, fs_hz=float(table.column("fs_hz")[0].as_py()), metadata=meta)

@@ -6,7 +6,9 @@ angle (Harris & Kotzalas; docs/model.md §2), waviness lines from the classical
 waviness table (Wardle 1988, Yhland 1992; docs/model.md §5).
 
 :func:`machine_frequencies` depends on the machine and the operating speed,
-never on the fault: it is what feature extraction may read.
+never on the fault; :func:`reported_machine_frequencies` gives them at the speed a
+user reads for the run (``operating.speed_reading_error_fraction``): what feature
+extraction reads.
 :func:`fault_lines` gives the lines the *active* fault is expected to excite,
 for plots and reports only.
 """
@@ -18,7 +20,7 @@ from ..recipe import Recipe, shaft_speed_ratios
 from . import bearing as brg
 from .waviness import waviness_lines_hz
 
-__all__ = ["machine_frequencies", "fault_lines", "bearing_geometry", "shaft_speeds_hz"]
+__all__ = ["machine_frequencies", "reported_machine_frequencies", "fault_lines", "bearing_geometry", "shaft_speeds_hz"]
 
 
 def bearing_geometry(recipe: Recipe, name: str) -> brg.BearingGeometry:
@@ -86,6 +88,38 @@ def machine_frequencies(recipe: Recipe, input_speed_hz: float | None = None) -> 
         "teeth": [int(z) for z in mesh["teeth"]] if mesh else None,
         "bearings": bearings,
     }
+
+
+def reported_machine_frequencies(recipe: Recipe) -> dict:
+    """:func:`machine_frequencies` at the speed a user reads for the run, not the one simulated.
+
+    A real record's speed comes from a tachometer, a nameplate or a value noted by hand
+    (CWRU: "noted by hand", 1797-1720 rpm per motor load [1]_), so the kinematics a
+    diagnosis searches its lines at are off by a fraction of a percent; a line search
+    trained only on exact speeds never meets a line off its nominal place by that
+    fraction. The speed read is ``operating.input_speed_hz x (1 + e)``,
+    ``e = operating.speed_reading_error_fraction`` (default 0: exact); sampling ``e``
+    in +-0.5 % is the domain randomisation of [2]_. Only the frequencies given to the
+    features change; the dynamics run at ``input_speed_hz``.
+
+    Returns
+    -------
+    dict
+        :func:`machine_frequencies` at the read speed, Hz.
+
+    References
+    ----------
+    .. [1] Case Western Reserve University Bearing Data Center, apparatus and procedures
+       page: speed and horsepower "noted by hand", 1797-1720 rpm for 0-3 hp (checked
+       against the page: the project's notes on localized defects, section 4.1, tag [V]).
+    .. [2] The project's notes on localized defects (shared LOCALIZED.md): section 6,
+       "Randomise what the rig leaves open", speed error +-0.5 % (an engineering estimate,
+       tag [E]).
+    """
+    e = float(recipe["operating.speed_reading_error_fraction"])
+    if e == 0.0:
+        return machine_frequencies(recipe)
+    return machine_frequencies(recipe, recipe["operating.input_speed_hz"] * (1.0 + e))
 
 
 def fault_lines(recipe: Recipe) -> dict:
