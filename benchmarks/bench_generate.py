@@ -22,13 +22,21 @@ core and once on ``--jobs`` workers, and prints:
   480 and 4,800 scenarios (features-only, short runs: ``--memory-duration``), which
   must not grow with the number of scenarios;
 * the numbers before the work of issue #15 (:data:`BEFORE`), measured with the same
-  kernel on this machine, beside the new ones.
+  kernel on this machine, beside the new ones;
+* beside them, the same timed runs and rows for a test-rig recipe (``--rig-recipe``,
+  default ``recipes/cwru_train.toml``: the CWRU rig of ``recipes/cwru.toml``, 6205
+  bearing, 12 kHz, spall defects, with the sampled space of the sim-to-real training
+  set; ``cwru.toml`` itself has no ``[sampling]``), :data:`RIG_SCENARIOS` scenarios
+  (``--rig-scenarios``, :data:`RIG_SCENARIOS_QUICK` with ``--quick``; ``--no-rig``
+  skips it). Its machine changes with every scenario (clearance, loads, speed), so
+  every scenario builds its System: the System build row is per scenario there.
 
 The machine may be shared: the load average is printed with every run; the shares
 are less sensitive to it than the rates. Run as
-``python benchmarks/bench_generate.py [--scenarios N] [--jobs J] [--quick] [--repeat R]``
-(``--repeat``: the fastest of R runs of each kind, alternating);
-``main()`` returns the numbers.
+``python benchmarks/bench_generate.py [--scenarios N] [--jobs J] [--quick] [--repeat R]
+[--rig-recipe PATH] [--rig-scenarios N] [--no-rig]`` (``--repeat``: the fastest of R runs
+of each kind, alternating); ``main()`` returns the numbers, the rig's under ``"rig"``
+(:func:`measure`'s result; None with ``--no-rig``).
 """
 from __future__ import annotations
 
@@ -47,6 +55,9 @@ if __package__ in (None, ""):                     # python benchmarks/bench_gene
 TARGET_SIM_S_PER_WALL_S = 25.0
 TARGET_OUTSIDE_KERNEL = 0.25
 TARGET_SPEEDUP_2_CORES = 1.8
+#: Scenarios of the rig recipe's timed runs (``--rig-scenarios``), and with ``--quick``.
+RIG_SCENARIOS = 192
+RIG_SCENARIOS_QUICK = 48
 
 #: Before issue #15 (features channel by channel, all 32 channels stored as float32, the
 #: features Parquet written in one piece), measured 2026-12-15 03:35-03:38 UTC by this
@@ -152,15 +163,85 @@ def _mib(b) -> str:
     return f"{b / 2 ** 20:.0f} MiB"
 
 
+def measure(recipe_path: str, scenarios: int, cores: int, repeat: int = 1, code: Path = ROOT) -> dict:
+    """Timed runs of one recipe end to end: on one core and on ``cores`` workers, the fastest of ``repeat``.
+
+    Parameters
+    ----------
+    recipe_path : str
+        The recipe to generate (its ``[sampling]`` section gives the scenarios; ``sampling.scenarios``
+        is overridden).
+    scenarios : int
+        Scenarios of every timed run.
+    cores : int
+        Workers of the parallel run; 1: only the single-core run (reported for both).
+    repeat : int, optional
+        Timed runs of each kind, alternating 1 core and ``cores`` workers; the fastest of each is kept.
+    code : Path, optional
+        Directory of the ``faultgen`` package to run (default this tree).
+
+    Returns
+    -------
+    dict
+        ``recipe``, ``scenarios``, ``simulated_s_per_scenario`` (kept + settle, s), ``kept_s``,
+        ``cores``, ``one_core`` and ``all_cores`` (the :func:`run_generate` summaries with
+        ``sim_s_per_wall_s`` and ``scenarios_per_hour`` added), ``speedup`` (wall time on one core
+        over that on ``cores`` workers), ``parallel_efficiency``, ``stored`` (the recipe's channels
+        and sample type).
+
+    Notes
+    -----
+    A run of 2 scenarios of 0.05 s first compiles or loads the recipe's numba kernels, so that no
+    timed run pays a compilation. The rates count the scenarios the runs computed (``computed``),
+    not ``scenarios``: a recipe whose sampling space yields fewer is measured as it is.
+    """
+    from faultgen.recipe import load_recipe
+
+    recipe = load_recipe(recipe_path)
+    settle = recipe["simulation.settle_s"]
+    if isinstance(settle, str):                    # "auto": from the slowest mode of the System
+        from faultgen.model.system import build_system
+        from faultgen.simulation import settle_time_s
+
+        settle = settle_time_s(build_system(recipe), recipe)
+    simulated_s = recipe["simulation.duration_s"] + settle
+    base = {"sampling.scenarios": scenarios}
+    run_generate(recipe_path, {"sampling.scenarios": 2, "simulation.duration_s": 0.05}, 1, code)
+    one = many = None
+    for _ in range(max(1, repeat)):
+        r1 = run_generate(recipe_path, base, 1, code)
+        one = r1 if one is None or r1["total_wall_s"] < one["total_wall_s"] else one
+        if cores > 1:
+            rj = run_generate(recipe_path, base, cores, code)
+            many = rj if many is None or rj["total_wall_s"] < many["total_wall_s"] else many
+    many = many or one
+    for r in (one, many):
+        r["sim_s_per_wall_s"] = simulated_s * r["computed"] / r["total_wall_s"]
+        r["scenarios_per_hour"] = r["computed"] / r["total_wall_s"] * 3600.0
+        r["dataset_mib"] = r["dataset_bytes"] / 2 ** 20
+    speedup = one["total_wall_s"] / many["total_wall_s"]
+    return {"recipe": recipe_path, "scenarios": scenarios, "simulated_s_per_scenario": simulated_s,
+            "kept_s": recipe["simulation.duration_s"], "cores": cores, "one_core": one, "all_cores": many,
+            "speedup": speedup, "parallel_efficiency": speedup / cores,
+            "stored": f"{recipe['output.channels']} channels, {recipe['output.sample_type']}"}
+
+
 def main(argv=None, quick: bool = False) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=None, help="scenarios of the timed runs (default 480)")
     parser.add_argument("--jobs", type=int, default=None, help="workers of the parallel run (default: all cores)")
     parser.add_argument("--recipe", default=str(ROOT / "recipes" / "quick.toml"))
+    parser.add_argument("--rig-recipe", default=str(ROOT / "recipes" / "cwru_train.toml"),
+                        help="the rig recipe measured beside --recipe (default recipes/cwru_train.toml)")
+    parser.add_argument("--rig-scenarios", type=int, default=None,
+                        help=f"scenarios of the rig's timed runs (default {RIG_SCENARIOS}, "
+                             f"{RIG_SCENARIOS_QUICK} with --quick)")
+    parser.add_argument("--no-rig", action="store_true", help="skip the rig recipe")
     parser.add_argument("--memory-scenarios", type=int, nargs=2, default=None,
                         help="the two dataset sizes of the memory runs (default 480 4800)")
     parser.add_argument("--memory-duration", type=float, default=0.1, help="kept seconds of the memory runs")
-    parser.add_argument("--quick", action="store_true", help="96 scenarios, memory at 96 and 960")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"96 scenarios, memory at 96 and 960, rig {RIG_SCENARIOS_QUICK} scenarios")
     parser.add_argument("--code", type=Path, default=ROOT,
                         help="directory of the faultgen package to measure (default this tree)")
     parser.add_argument("--no-memory", action="store_true", help="skip the memory runs")
@@ -171,34 +252,15 @@ def main(argv=None, quick: bool = False) -> dict:
     quick = quick or args.quick
     from joblib import cpu_count
 
-    from faultgen.recipe import load_recipe
-
     cores = args.jobs or cpu_count()
     n = args.scenarios or (96 if quick else 480)
     mem_sizes = args.memory_scenarios or ((96, 960) if quick else (480, 4800))
-    recipe = load_recipe(args.recipe)
-    settle = recipe["simulation.settle_s"]
-    if isinstance(settle, str):                    # "auto": from the slowest mode of the System
-        from faultgen.model.system import build_system
-        from faultgen.simulation import settle_time_s
-
-        settle = settle_time_s(build_system(recipe), recipe)
-    simulated_s = recipe["simulation.duration_s"] + settle
-    base = {"sampling.scenarios": n}
-    # compile / load the numba kernels once, so that no timed run pays a compilation
-    run_generate(args.recipe, {"sampling.scenarios": 2, "simulation.duration_s": 0.05}, 1, args.code)
-    one = many = None
-    for _ in range(max(1, args.repeat)):
-        r1 = run_generate(args.recipe, base, 1, args.code)
-        one = r1 if one is None or r1["total_wall_s"] < one["total_wall_s"] else one
-        if cores > 1:
-            rj = run_generate(args.recipe, base, cores, args.code)
-            many = rj if many is None or rj["total_wall_s"] < many["total_wall_s"] else many
-    many = many or one
-    for r in (one, many):
-        r["sim_s_per_wall_s"] = simulated_s * r["computed"] / r["total_wall_s"]
-        r["scenarios_per_hour"] = r["computed"] / r["total_wall_s"] * 3600.0
-    speedup = one["total_wall_s"] / many["total_wall_s"]
+    q = measure(args.recipe, n, cores, args.repeat, args.code)
+    one, many, speedup, simulated_s = q["one_core"], q["all_cores"], q["speedup"], q["simulated_s_per_scenario"]
+    rig = None
+    if not args.no_rig:
+        rig_n = args.rig_scenarios or (RIG_SCENARIOS_QUICK if quick else RIG_SCENARIOS)
+        rig = measure(str(Path(args.rig_recipe).resolve()), rig_n, cores, args.repeat, args.code)
     short = {"simulation.duration_s": args.memory_duration, "simulation.settle_s": 0.05, "output.signals": False}
     memory = {} if args.no_memory else {
         m: run_generate(args.recipe, {**short, "sampling.scenarios": m}, cores, args.code) for m in mem_sizes}
@@ -208,25 +270,34 @@ def main(argv=None, quick: bool = False) -> dict:
               "memory": {str(k): {"scenarios": k, "peak_rss_bytes": v["peak_rss_bytes"],
                                   "worker_peak_rss_bytes": v["worker_peak_rss_bytes"], "wall_s": v["total_wall_s"]}
                          for k, v in memory.items()},
-              "before": BEFORE, "measured": MEASURED}
+              "before": BEFORE, "measured": MEASURED, "rig": rig}
     w = 34
     print(f"dataset generation end to end (fresh process: imports, workers, System, consolidation): "
-          f"{n} scenarios of {simulated_s:g} s simulated ({recipe['simulation.duration_s']:g} s kept) "
+          f"{n} scenarios of {simulated_s:g} s simulated ({q['kept_s']:g} s kept) "
           f"from {Path(args.recipe).name}")
+    if rig is not None:
+        print(f"beside it, the rig: {rig['one_core']['computed']} scenarios of {rig['simulated_s_per_scenario']:g} s "
+              f"simulated ({rig['kept_s']:g} s kept) from {Path(rig['recipe']).name}")
     b1, bj = BEFORE.get("one_core", {}), BEFORE.get(f"{cores}_cores", {})
+    columns = (b1, one, bj, many) + ((rig["one_core"], rig["all_cores"]) if rig is not None else ())
 
     def row(label, key, fmt, note=""):
-        cells = [f"{d[key]:{fmt}}" if key in d else "-" for d in (b1, one, bj, many)]
+        cells = [f"{d[key]:{fmt}}" if key in d else "-" for d in columns]
         print(f"{label:{w}} " + " ".join(f"{c:>10}" for c in cells) + (f"   {note}" if note else ""))
 
-    print(f"{'':{w}} {'before':>10} {'1 core':>10} {'before':>10} {f'{cores} cores':>10}")
+    if rig is not None:
+        print(f"{'':{w}} {Path(args.recipe).name:^43} {Path(rig['recipe']).name:^21}")
+    print(f"{'':{w}} {'before':>10} {'1 core':>10} {'before':>10} {f'{cores} cores':>10}"
+          + (f" {'1 core':>10} {f'{cores} cores':>10}" if rig is not None else ""))
     row("wall time [s]", "total_wall_s", ".1f")
     row("simulated s per wall s", "sim_s_per_wall_s", ".1f",
         f"(target >= {TARGET_SIM_S_PER_WALL_S:g} with 2 workers)")
     row("scenarios per hour", "scenarios_per_hour", ".0f")
     row("outside the kernel", "outside_kernel_share", ".1%", f"(target < {TARGET_OUTSIDE_KERNEL:.0%})")
     row("  simulate, not the kernel", "simulate_rest_share", ".1%", "(modes, filters, noise, metadata)")
-    row("  System build", "system_share", ".1%", "(each worker's first scenario; before: in the line above)")
+    row("  System build", "system_share", ".1%",
+        "(one per machine: quick.toml each worker's first scenario, the rig's every scenario; "
+        "before: in the line above)")
     row("  feature extraction", "features_share", ".1%")
     row("  Arrow/Parquet encoding", "encode_share", ".1%", "(in the workers)")
     row("  rest of the chunks", "chunk_rest_share", ".1%", "(recipe validation, labels)")
@@ -239,26 +310,36 @@ def main(argv=None, quick: bool = False) -> dict:
     row("    consolidation", "consolidate_share", ".1%", "(all cores)")
     row("steady state outside the kernel", "steady_outside_kernel_share", ".1%", "(in the chunks only)")
     row("consolidation [s]", "consolidate_time_s", ".2f", "(the final merge, in the generating process)")
-    for r in (one, many):
-        r["dataset_mib"] = r["dataset_bytes"] / 2 ** 20
     print(f"{'dataset on disk [MiB]':{w}} {b1.get('dataset_mib', float('nan')):10.0f} {one['dataset_mib']:10.0f} "
-          f"{bj.get('dataset_mib', float('nan')):10.0f} {many['dataset_mib']:10.0f}   "
-          f"(stored now: {recipe['output.channels']} channels, {recipe['output.sample_type']}; "
-          f"before: {BEFORE.get('stored', '?')})")
+          f"{bj.get('dataset_mib', float('nan')):10.0f} {many['dataset_mib']:10.0f} "
+          + (f"{rig['one_core']['dataset_mib']:10.0f} {rig['all_cores']['dataset_mib']:10.0f} "
+             if rig is not None else "")
+          + f"  (stored now: {q['stored']}; before: {BEFORE.get('stored', '?')}"
+          + (f"; rig: {rig['stored']})" if rig is not None else ")"))
     target = f" (target >= {TARGET_SPEEDUP_2_CORES} on 2 cores)" if cores == 2 else ""
     before_speedup = f"; before {BEFORE['speedup']:.2f}" if "speedup" in BEFORE else ""
     print(f"speed-up {speedup:.2f} on {cores} workers, parallel efficiency {speedup / cores:.0%}{target}"
           f"{before_speedup}")
+    if rig is not None:
+        print(f"  {Path(rig['recipe']).name}: speed-up {rig['speedup']:.2f}, "
+              f"parallel efficiency {rig['parallel_efficiency']:.0%}")
     print(f"single core: {one['sim_s_per_wall_s']:.1f} simulated s per wall s; {cores} workers: "
           f"{many['sim_s_per_wall_s']:.1f}")
+    if rig is not None:
+        print(f"  {Path(rig['recipe']).name}: single core {rig['one_core']['sim_s_per_wall_s']:.1f}; "
+              f"{cores} workers: {rig['all_cores']['sim_s_per_wall_s']:.1f}")
     m1, mj = MEASURED["now"]["one_core"], MEASURED["now"].get(f"{cores}_cores")
     if mj is not None:
         print(f"last recorded ({MEASURED['when']}): 1 core {m1['sim_s_per_wall_s']:.1f}, {cores} workers "
               f"{mj['sim_s_per_wall_s']:.1f} simulated s per wall s, outside the kernel "
               f"{m1['outside_kernel_share']:.1%} / {mj['outside_kernel_share']:.1%}")
-    print(f"load average (1 min) start/end: 1 core {one['load_average_start']:.1f}/{one['load_average_end']:.1f}, "
-          f"{cores} workers {many['load_average_start']:.1f}/{many['load_average_end']:.1f} "
-          f"(on {cores} cores; above {cores} other processes share them and the rates drop)")
+    runs = [("", one, many)] + ([(f" ({Path(rig['recipe']).name})", rig["one_core"], rig["all_cores"])]
+                                if rig is not None else [])
+    for name, r1, rj in runs:
+        print(f"load average (1 min) start/end{name}: 1 core {r1['load_average_start']:.1f}/"
+              f"{r1['load_average_end']:.1f}, {cores} workers {rj['load_average_start']:.1f}/"
+              f"{rj['load_average_end']:.1f} (on {cores} cores; above {cores} other processes share them and "
+              f"the rates drop)")
     print(f"peak resident memory, features-only runs of {args.memory_duration:g} s kept, {cores} workers:")
     for k, v in memory.items():
         print(f"  {k:>6} scenarios: generating process {_mib(v['peak_rss_bytes'])}, largest worker "

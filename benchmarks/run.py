@@ -5,12 +5,14 @@ feature extraction of a 10 s, 20-channel run < 0.5 s; dataset generation of
 ``recipes/quick.toml`` end to end >= 25 simulated seconds per wall second with 2
 workers, < 25 % of the workers' time outside the kernel, speed-up >= 1.8 on 2
 cores, and a peak memory that does not grow with the number of scenarios (issue
-#15; ``bench_generate`` prints its numbers beside those before the issue).
+#15; ``bench_generate`` prints its numbers beside those before the issue, and beside
+them the same runs of the CWRU rig's training recipe, ``recipes/cwru_train.toml``).
 ``--quick`` shortens the runs; ``--json PATH`` also writes the results.
 """
 from __future__ import annotations
 
 import importlib
+import inspect
 import json
 import sys
 import time
@@ -34,7 +36,10 @@ def main(argv=None) -> int:
             continue
         print(f"\n=== {name} ===")
         t0 = time.perf_counter()
-        kwargs = {"quick": True} if quick and "quick" in module.main.__code__.co_varnames else {}
+        params = inspect.signature(module.main).parameters    # not co_varnames: its locals too
+        kwargs = {"quick": True} if quick and "quick" in params else {}
+        if "argv" in params:
+            kwargs["argv"] = []     # this script's options (--json PATH) are not the benchmark's
         results[name] = module.main(**kwargs)
         print(f"({time.perf_counter() - t0:.0f} s)")
     if "--json" in argv:
