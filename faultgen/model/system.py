@@ -23,9 +23,12 @@ subtracts it back out, so the Hertz model itself is unaffected by this choice.
 """
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -357,6 +360,53 @@ def _disk_body(d: dict):
                                    bore_radius_m=d["inner_diameter_m"] / 2)
 
 
+#: shaft finite-element matrices per geometry and material (:func:`_shaft_matrices`): the Systems of
+#: scenarios that sample only clearances, preloads or static loads have the same shafts
+_SHAFT_MATRICES: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+_MAX_CACHED_SHAFTS = 16
+
+
+def _shaft_key(node_z_m, outer_diameter_m, inner_diameter_m, young_modulus_pa: float, poisson_ratio: float,
+              density_kg_m3: float, timoshenko: bool) -> str:
+    """A hash of the arguments of :func:`faultgen.model.shaft.assemble_shaft`: the bits and shapes of
+    the node positions (m), diameters (m), material (Pa, -, kg/m³) and the beam theory."""
+    h = hashlib.sha256()
+    for value in (node_z_m, outer_diameter_m, inner_diameter_m, young_modulus_pa, poisson_ratio, density_kg_m3,
+                  timoshenko):
+        a = np.ascontiguousarray(value, dtype=float)
+        h.update(repr(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _shaft_matrices(node_z_m, outer_diameter_m, inner_diameter_m, young_modulus_pa: float, poisson_ratio: float,
+                   density_kg_m3: float, timoshenko: bool) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`faultgen.model.shaft.assemble_shaft` (mass, kg and kg m², and stiffness, N/m and
+    N m/rad, (6N, 6N)), kept per :func:`_shaft_key` for the process's next Systems.
+
+    The arrays are shared by every caller with the same key and read-only: copy them to change them.
+    """
+    key = _shaft_key(node_z_m, outer_diameter_m, inner_diameter_m, young_modulus_pa, poisson_ratio, density_kg_m3,
+                    timoshenko)
+    hit = _SHAFT_MATRICES.get(key)
+    if hit is None:
+        hit = shaft.assemble_shaft(node_z_m, outer_diameter_m, inner_diameter_m, young_modulus_pa=young_modulus_pa,
+                                   poisson_ratio=poisson_ratio, density_kg_m3=density_kg_m3, timoshenko=timoshenko)
+        for a in hit:
+            a.setflags(write=False)
+        if len(_SHAFT_MATRICES) >= _MAX_CACHED_SHAFTS:
+            _SHAFT_MATRICES.pop(next(iter(_SHAFT_MATRICES)), None)
+        _SHAFT_MATRICES[key] = hit
+    return hit
+
+
+@functools.lru_cache(maxsize=32)
+def _hertz_constant(geometry: brg.BearingGeometry, young_modulus_pa: float, poisson_ratio: float) -> float:
+    """:func:`faultgen.model.bearing.hertz_constant`, N/m^1.5, kept per geometry and material (a root
+    search per contact: the same for every System of a bearing)."""
+    return brg.hertz_constant(geometry, young_modulus_pa, poisson_ratio)
+
+
 def assemble(recipe: Recipe) -> System:
     """Assemble matrices, loads and DOF maps (no equilibrium, no modes)."""
     shafts_r = recipe.section("shafts")
@@ -389,9 +439,9 @@ def assemble(recipe: Recipe) -> System:
         s = shafts_r[n]
         z = shaft.shaft_node_positions(s["length_m"], stations[n], s["element_length_m"])
         outer, inner = _element_diameters(s, z)
-        m_sh, k_sh = shaft.assemble_shaft(z, outer, inner, young_modulus_pa=s["young_modulus_pa"],
-                                          poisson_ratio=s["poisson_ratio"], density_kg_m3=s["density_kg_m3"],
-                                          timoshenko=s["timoshenko"])
+        m_sh, k_sh = _shaft_matrices(z, outer, inner, young_modulus_pa=s["young_modulus_pa"],
+                                    poisson_ratio=s["poisson_ratio"], density_kg_m3=s["density_kg_m3"],
+                                    timoshenko=s["timoshenko"])
         offsets[n] = count
         count += len(z)
         node_z.append(z)
@@ -457,7 +507,7 @@ def assemble(recipe: Recipe) -> System:
     next_h = n_shaft_dofs
     for bi, (name, b) in enumerate(bearings_r.items()):
         geometry = bearing_geometry(recipe, name)
-        kp = brg.hertz_constant(geometry, b["young_modulus_pa"], b["poisson_ratio"]) \
+        kp = _hertz_constant(geometry, b["young_modulus_pa"], b["poisson_ratio"]) \
             if b["hertz_constant_n_m1p5"] == "computed" else float(b["hertz_constant_n_m1p5"])
         node = node_of(b["shaft"], b["position_m"])
         hdofs = ()
@@ -561,18 +611,45 @@ def ball_angles(site: BearingSite, cage_angle_rad: float = 0.0) -> tuple[np.ndar
     return np.cos(psi), np.sin(psi)
 
 
+class _BearingConstants(NamedTuple):
+    """What :func:`bearing_forces` hands the contact kernel for each bearing, the same at every call."""
+
+    cos_psi: tuple      #: per bearing, cos ψj of the balls at cage angle 0 (:func:`ball_angles`)
+    sin_psi: tuple      #: per bearing, sin ψj
+    waviness: tuple     #: per bearing, zeros (5, Z): healthy races (the kernel only reads them)
+    kernel_args: tuple  #: per bearing, (d0, α0, Ri, ai) of :func:`bearing_kernel_args`
+
+
+def _bearing_constants(system: System) -> _BearingConstants:
+    """The :class:`_BearingConstants` of ``system``, computed once and kept in its cache."""
+    key = ("bearing constants",)
+    hit = system._cache.get(key)
+    if hit is None:
+        angles = [ball_angles(site) for site in system.bearings]
+        hit = system._cache[key] = _BearingConstants(
+            cos_psi=tuple(c for c, _ in angles), sin_psi=tuple(s for _, s in angles),
+            waviness=tuple(np.zeros((5, site.geometry.ball_count)) for site in system.bearings),
+            kernel_args=tuple(bearing_kernel_args(site) for site in system.bearings))
+    return hit
+
+
 def bearing_forces(system: System, q: np.ndarray, cage_angles_rad=None, with_stiffness: bool = True):
-    """Forces (nb, 5) and tangent stiffnesses (nb, 5, 5) of the bearings at q (healthy races)."""
+    """Forces (nb, 5) and tangent stiffnesses (nb, 5, 5) of the bearings at q (healthy races).
+
+    ``cage_angles_rad`` (nb,), rad: each bearing's cage angle; None for 0 (the balls of
+    :func:`ball_angles` at cage angle 0, computed once per System).
+    """
     nb = len(system.bearings)
-    if cage_angles_rad is None:
-        cage_angles_rad = (0.0,) * nb
+    const = _bearing_constants(system)
     forces = np.zeros((nb, 5))
     stiff = np.zeros((nb, 5, 5))
     for i, site in enumerate(system.bearings):
-        z = site.geometry.ball_count
-        c, s = ball_angles(site, cage_angles_rad[i])
-        d0, a0, ri, ai = bearing_kernel_args(site)
-        brg.ball_contact_forces(site.relative(q), c, s, np.zeros((5, z)), d0, a0, ri, ai,
+        if cage_angles_rad is None:
+            c, s = const.cos_psi[i], const.sin_psi[i]
+        else:
+            c, s = ball_angles(site, cage_angles_rad[i])
+        d0, a0, ri, ai = const.kernel_args[i]
+        brg.ball_contact_forces(site.relative(q), c, s, const.waviness[i], d0, a0, ri, ai,
                                 float(site.hand), site.preload_m, site.radial_clearance_m,
                                 site.hertz_constant_n_m1p5, forces[i], stiff[i], with_stiffness)
     return forces, stiff
@@ -599,17 +676,87 @@ def static_ball_loads_n(system: System, index: int) -> np.ndarray:
     return out
 
 
-def _scatter(system: System, forces, stiff):
-    n = system.n_dofs
-    f = np.zeros(n)
-    k = np.zeros((n, n))
-    for site, fb, kb in zip(system.bearings, forces, stiff):
-        idx = np.asarray(site.dofs)
-        f[idx] += fb
-        for c, d in enumerate(site.housing_dofs):
-            f[d] -= fb[c]
-        _scatter_block(k, site, kb)
-    return f, k
+class _Coupling(NamedTuple):
+    """Where the bearings act: the DOFs they couple (inner rings and housings) and, per bearing, the
+    flat indices and signs that scatter its force and stiffness there (Tᵀ f_b, Tᵀ K_b T)."""
+
+    dofs: np.ndarray    #: (d,) the coupled global DOFs, ascending
+    force_at: tuple     #: per bearing, global DOFs of its inner ring (5) then its housing (3 or 0)
+    force_of: tuple     #: per bearing, the entry of f_b (5,) each of them takes
+    force_sign: tuple   #: per bearing, +1.0 (inner ring) or −1.0 (housing)
+    stiffness_at: tuple     #: per bearing, flat indices into the (d, d) stiffness on ``dofs``
+    stiffness_of: tuple     #: per bearing, the flat entry of K_b (5, 5) each of them takes
+    stiffness_sign: tuple   #: per bearing, +1.0 or −1.0
+
+
+def _bearing_coupling(system: System) -> _Coupling:
+    """The :class:`_Coupling` of the bearings of ``system``.
+
+    A bearing's blocks in K (inner-inner, inner-housing, housing-inner, housing-housing, as in
+    :func:`_scatter_block`) are disjoint, so one indexed addition per bearing gives each entry the
+    same sums: adding −K_b is subtracting K_b, bit for bit.
+    """
+    dofs = np.unique(np.array([d for site in system.bearings for d in site.dofs + site.housing_dofs], dtype=int))
+    where = {int(d): i for i, d in enumerate(dofs)}
+    parts = {key: [] for key in _Coupling._fields[1:]}
+    for site in system.bearings:
+        inner = [where[d] for d in site.dofs]
+        housing = [where[d] for d in site.housing_dofs]
+        blocks = [(inner, range(5), inner, range(5), 1.0)]
+        if housing:
+            blocks += [(inner, range(5), housing, range(3), -1.0), (housing, range(3), inner, range(5), -1.0),
+                       (housing, range(3), housing, range(3), 1.0)]
+        at, of, sign = [], [], []
+        for rows, kb_rows, cols, kb_cols, sg in blocks:
+            at += [r * len(dofs) + c for r in rows for c in cols]
+            of += [5 * i + j for i in kb_rows for j in kb_cols]
+            sign += [sg] * (len(rows) * len(cols))
+        parts["force_at"].append(np.array(site.dofs + site.housing_dofs, dtype=int))
+        parts["force_of"].append(np.array([0, 1, 2, 3, 4, 0, 1, 2][:5 + len(housing)], dtype=int))
+        parts["force_sign"].append(np.array([1.0] * 5 + [-1.0] * len(housing)))
+        parts["stiffness_at"].append(np.array(at, dtype=int))
+        parts["stiffness_of"].append(np.array(of, dtype=int))
+        parts["stiffness_sign"].append(np.array(sign))
+    return _Coupling(dofs=dofs, **{key: tuple(v) for key, v in parts.items()})
+
+
+def _scatter(system: System, coupling: _Coupling, forces, stiff):
+    """The bearings' forces on the global DOFs, (n,) N, and their stiffness Σ Tᵀ K_b T on the
+    coupled DOFs ``coupling.dofs``, (d, d) N/m (zero on every other DOF)."""
+    f = np.zeros(system.n_dofs)
+    d = len(coupling.dofs)
+    k = np.zeros(d * d)
+    for i, (fb, kb) in enumerate(zip(forces, stiff)):
+        f[coupling.force_at[i]] += fb[coupling.force_of[i]] * coupling.force_sign[i]
+        k[coupling.stiffness_at[i]] += kb.reshape(-1)[coupling.stiffness_of[i]] * coupling.stiffness_sign[i]
+    return f, k.reshape(d, d)
+
+
+class _FreeTangent(NamedTuple):
+    """The parts of the static solve's tangent (K_lin + Σ Tᵀ K_b T) on the free DOFs that do not
+    change between Newton iterations."""
+
+    base: np.ndarray        #: (K_lin + 0) on the free DOFs (the value where no bearing acts), N/m
+    k_lin: np.ndarray       #: K_lin on the free coupled DOFs, N/m
+    at: tuple               #: np.ix_ of the free coupled DOFs among the free DOFs
+    of: tuple               #: np.ix_ of the free coupled DOFs among ``coupling.dofs``
+
+
+def _free_tangent_parts(k_lin: np.ndarray, free: np.ndarray, coupling: _Coupling) -> _FreeTangent:
+    """The :class:`_FreeTangent` of ``k_lin`` (n, n) on the free DOFs ``free`` (ascending indices)."""
+    keep = np.flatnonzero(np.isin(coupling.dofs, free))
+    coupled = coupling.dofs[keep]
+    at = np.searchsorted(free, coupled)
+    return _FreeTangent(base=(k_lin + 0.0)[np.ix_(free, free)], k_lin=k_lin[np.ix_(coupled, coupled)],
+                        at=np.ix_(at, at), of=np.ix_(keep, keep))
+
+
+def _free_tangent(parts: _FreeTangent, kb: np.ndarray) -> np.ndarray:
+    """``(K_lin + K_b)[free, free]`` for the bearing stiffness ``kb`` on the coupled DOFs (:func:`_scatter`),
+    N/m: each entry the same sum as with K_b scattered on all DOFs (0 added where no bearing acts)."""
+    k_t = parts.base.copy()
+    k_t[parts.at] = parts.k_lin + kb[parts.of]
+    return k_t
 
 
 # --------------------------------------------------------------------------- static equilibrium
@@ -681,16 +828,20 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
     n = system.n_dofs
     free = np.ones(n, bool)
     free[list(system.pinned_dofs)] = False
+    free = np.flatnonzero(free)
     reg = np.zeros(n)
     for site in system.bearings:
         reg[list(site.dofs)] = REGULARISING_STIFFNESS_N_M
+    reg_free = reg[free]
+    coupling = _bearing_coupling(system)
+    tangent = _free_tangent_parts(k_lin, free, coupling)
     scale_f = max(np.abs(system.load).max(), 1.0)
     q = np.zeros(n)
     total = 0
 
     def residual(qv, lam):
         fb, kb = bearing_forces(system, qv)
-        f, k = _scatter(system, fb, kb)
+        f, k = _scatter(system, coupling, fb, kb)
         return k_lin @ qv - lam * system.load - f, k
 
     def newton(q, lam, step, iterations):
@@ -701,7 +852,7 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
         watchdog, used_watchdog = None, False
         for it in range(iterations):
             total += 1
-            k_t = (k_lin + kb)[np.ix_(free, free)]
+            k_t = _free_tangent(tangent, kb)
             scale = np.abs(np.diag(k_t))
             norm0 = np.linalg.norm(r[free])
             # a descent on |r|: the Newton step with a short backtracking line search; where no
@@ -712,7 +863,7 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
             # accepted: where no damping helps, the solve fails with the residual.
             for attempt in range(MAX_DAMPING_STEPS + 1):
                 dq = np.zeros(n)
-                dq[free] = _damped_step(k_t, mu * scale, reg[free], r[free])
+                dq[free] = _damped_step(k_t, mu * scale, reg_free, r[free])
                 accepted = False
                 for alpha in (1.0, 0.5, 0.25):
                     q_try = q + alpha * dq
@@ -744,7 +895,7 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
                     "that did not reduce it")
             if not accepted and watchdog is None and not used_watchdog:
                 dq = np.zeros(n)
-                dq[free] = _damped_step(k_t, 0.0 * scale, reg[free], r[free])
+                dq[free] = _damped_step(k_t, 0.0 * scale, reg_free, r[free])
                 q_try, alpha = q + dq, 1.0
                 r_try, kb_try = residual(q_try, lam)
                 watchdog, used_watchdog, accepted, mu = (it, norm0), True, True, 0.0
@@ -807,9 +958,13 @@ def _energy_groups(system: System):
     return groups
 
 
-def describe_mode(system: System, phi: np.ndarray, frequency_hz: float) -> str:
-    """A short description from the kinetic-energy distribution of the mode shape."""
-    groups = _energy_groups(system)
+def describe_mode(system: System, phi: np.ndarray, frequency_hz: float, groups=None) -> str:
+    """A short description from the kinetic-energy distribution of the mode shape.
+
+    ``groups``: :func:`_energy_groups` of ``system`` (computed when None; pass it for many modes).
+    """
+    if groups is None:
+        groups = _energy_groups(system)
     e = phi * (system.mass @ phi)
     e = e / e.sum()
     share = np.array([e[mask].sum() for _, mask in groups])
@@ -911,7 +1066,8 @@ def _natural_modes(system: System, count: int | None = None) -> Modes:
     lam = _checked_eigenvalues(lam, phi, k0, system.mass, "linearised system: mode")
     f = np.sqrt(lam) / (2 * np.pi)
     frac = _mesh_energy(system, phi, lam)
-    desc = tuple(describe_mode(system, phi[:, i], f[i]) for i in range(phi.shape[1]))
+    groups = _energy_groups(system)
+    desc = tuple(describe_mode(system, phi[:, i], f[i], groups) for i in range(phi.shape[1]))
     modes = Modes(frequencies_hz=f, shapes=phi, mesh_energy_fraction=frac,
                   is_correction=np.zeros(len(f), bool), descriptions=desc)
     system._cache[key] = modes

@@ -231,3 +231,106 @@ def test_static_solve_fails_when_no_step_lowers_the_residual(monkeypatch):
     # again: at the second Newton iteration, not after hundreds of them; once for the increment
     # and once for each of its MAX_LOAD_CUTS halvings
     assert len(calls) <= (sysmod.MAX_LOAD_CUTS + 1) * 2 * (2 + 3 * (sysmod.MAX_DAMPING_STEPS + 1))
+
+
+# --------------------------------------------------------------------------- what Systems share and reuse
+def test_shaft_matrices_are_cached_per_geometry():
+    """A hit returns the matrices of assemble_shaft (the same arrays, read-only); changed node
+    positions, diameters or material miss and give their own matrices."""
+    from faultgen.model.shaft import assemble_shaft
+
+    z = np.linspace(0.0, 0.3, 7)
+    args = (z, 0.03, 0.0, 2.1e11, 0.3, 7800.0, True)
+    m1, k1 = sysmod._shaft_matrices(*args)
+    m2, k2 = sysmod._shaft_matrices(z.copy(), 0.03, 0.0, 2.1e11, 0.3, 7800.0, True)
+    assert m2 is m1 and k2 is k1
+    assert not m1.flags.writeable and not k1.flags.writeable
+    m_ref, k_ref = assemble_shaft(*args)
+    assert m1.tobytes() == m_ref.tobytes() and k1.tobytes() == k_ref.tobytes()
+    changed = [(z * 1.1, 0.03, 0.0, 2.1e11, 0.3, 7800.0, True), (z, 0.031, 0.0, 2.1e11, 0.3, 7800.0, True),
+               (z, np.full(6, 0.03), 0.01, 2.1e11, 0.3, 7800.0, True), (z, 0.03, 0.0, 2.0e11, 0.3, 7800.0, True),
+               (z, 0.03, 0.0, 2.1e11, 0.3, 7800.0, False)]
+    for other in changed:
+        assert sysmod._shaft_key(*other) != sysmod._shaft_key(*args)
+        m, k = sysmod._shaft_matrices(*other)
+        m_ref, k_ref = assemble_shaft(*other)
+        assert m is not m1 and np.array_equal(m, m_ref) and np.array_equal(k, k_ref)
+
+
+def test_systems_of_other_clearance_preload_and_load_share_the_shafts():
+    """The draws of cwru_train change clearance, preload and static load, not the shafts: assembling
+    them reuses the cached matrices, and the result is that of a fresh assembly."""
+    draws = [{"bearings.DE.radial_clearance_m": c, "loads.wave_spring.scale": s, "operating.gravity_m_s2": g}
+             for c, s, g in ((3e-6, 0.8, 12.0), (-2e-6, 1.7, 6.0))]
+    first = assemble(load_recipe(CWRU, draws[0]))
+    size = len(sysmod._SHAFT_MATRICES)
+    second = assemble(load_recipe(CWRU, draws[1]))
+    assert len(sysmod._SHAFT_MATRICES) == size
+    sysmod._SHAFT_MATRICES.clear()
+    fresh = assemble(load_recipe(CWRU, draws[1]))
+    assert np.array_equal(second.mass, first.mass) and second.mass.tobytes() == fresh.mass.tobytes()
+    assert second.stiffness.tobytes() == fresh.stiffness.tobytes()
+    longer = assemble(load_recipe(CWRU, {"shafts.rotor.element_length_m": 0.03}))
+    assert len(sysmod._SHAFT_MATRICES) == 2 and longer.n_dofs != fresh.n_dofs
+
+
+def test_hertz_constant_is_cached_per_geometry_and_material():
+    from faultgen.model import bearing as brg
+    from faultgen.model.kinematics import bearing_geometry
+
+    geometry = bearing_geometry(load_recipe(CWRU), "DE")
+    assert sysmod._hertz_constant(geometry, 2.1e11, 0.3) == brg.hertz_constant(geometry, 2.1e11, 0.3)
+    hits = sysmod._hertz_constant.cache_info().hits
+    sysmod._hertz_constant(geometry, 2.1e11, 0.3)
+    assert sysmod._hertz_constant.cache_info().hits == hits + 1
+    assert sysmod._hertz_constant(geometry, 2.0e11, 0.3) == brg.hertz_constant(geometry, 2.0e11, 0.3)
+
+
+def _dense_tangent(system, k_lin, free, forces, stiff):
+    """The static solve's force vector and free tangent as first written: the bearing stiffness
+    scattered on all n DOFs, added to K_lin, then the free rows and columns taken."""
+    f = np.zeros(system.n_dofs)
+    k = np.zeros((system.n_dofs, system.n_dofs))
+    for site, fb, kb in zip(system.bearings, forces, stiff):
+        f[np.asarray(site.dofs)] += fb
+        for c, d in enumerate(site.housing_dofs):
+            f[d] -= fb[c]
+        sysmod._scatter_block(k, site, kb)
+    return f, (k_lin + k)[np.ix_(free, free)]
+
+
+@pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
+def test_scatter_on_the_coupled_dofs_gives_the_dense_tangent_bit_for_bit(recipe):
+    """The bearings' force and stiffness scattered on their coupled DOFs only, then added to the
+    free K_lin, give the bits of the dense form, signed zeros included."""
+    system = assemble(load_recipe(recipe))
+    rng = np.random.default_rng(3)
+    k_lin = system.linear_stiffness()
+    k_lin[0, 0] = -0.0  # a signed zero where no bearing acts
+    free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
+    coupling = sysmod._bearing_coupling(system)
+    parts = sysmod._free_tangent_parts(k_lin, free, coupling)
+    for scale in (1e-6, 1e-5):
+        q = scale * rng.standard_normal(system.n_dofs)
+        forces, stiff = sysmod.bearing_forces(system, q)
+        stiff[0, 0, 1] = stiff[0, 1, 0] = -0.0
+        f, kb = sysmod._scatter(system, coupling, forces, stiff)
+        f_ref, k_ref = _dense_tangent(system, k_lin, free, forces, stiff)
+        assert f.tobytes() == f_ref.tobytes()
+        assert sysmod._free_tangent(parts, kb).tobytes() == k_ref.tobytes()
+
+
+def test_bearing_forces_at_cage_angle_zero_use_the_kept_ball_angles():
+    system = assemble(load_recipe(CWRU))
+    q = 1e-5 * np.random.default_rng(4).standard_normal(system.n_dofs)
+    kept = sysmod.bearing_forces(system, q)
+    given = sysmod.bearing_forces(system, q, [0.0] * len(system.bearings))
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(kept, given))
+
+
+def test_mode_descriptions_with_the_groups_given_are_the_same(paper):
+    modes = natural_modes(paper)
+    groups = sysmod._energy_groups(paper)
+    for i in (0, 1, 5, 20):
+        phi, f = modes.shapes[:, i], modes.frequencies_hz[i]
+        assert sysmod.describe_mode(paper, phi, f, groups) == sysmod.describe_mode(paper, phi, f)
