@@ -96,6 +96,10 @@ def cmd_frequencies(args) -> int:
     if fl["type"] != "none":
         print(f"fault {fl['type']} l={fl['order']} on {fl['bearing']}: radial fd {fl['defect_hz']['radial']}, "
               f"axial fd {fl['defect_hz']['axial']}, Feng +- fd {fl['mesh_sidebands_hz']}")
+    e = recipe["operating.speed_reading_error_fraction"]
+    if e:
+        print(f"at the simulated speed; the features read them at the speed read for the run, "
+              f"x (1 + {e:g}) (operating.speed_reading_error_fraction)")
     return 0
 
 
@@ -321,7 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_modes)
 
-    p = sub.add_parser("frequencies", help="characteristic frequencies of shafts, mesh and bearings")
+    p = sub.add_parser("frequencies", help="characteristic frequencies of shafts, mesh and bearings "
+                                                "(at the simulated speed)")
     _add_recipe(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_frequencies)

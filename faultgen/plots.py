@@ -10,8 +10,9 @@ Spectra are the one-sided Hann amplitude spectra of
 ``a cos 2πft`` reads ``a``), drawn on a logarithmic amplitude axis, with the
 characteristic lines of the machine (kinematics, docs/model.md §2) and of the
 active fault (waviness table, docs/model.md §5) marked as vertical lines. The
-marked lines come from theory (``Signals.metadata["machine"]`` and
-``["fault_lines"]``), never from the spectrum itself.
+marked lines come from theory (``Signals.metadata["machine_simulated"]``, the
+kinematics at the simulated speed, else ``["machine"]``, and ``["fault_lines"]``),
+never from the spectrum itself.
 
 Displacement channels are plotted in µm and forces in N; the time axes in s
 or ms, frequency axes in Hz.
@@ -455,7 +456,7 @@ def save_figure(fig, path: str | Path, dpi: int = 100) -> Path:
 
 def _describe(meta: Mapping) -> str:
     sc = meta.get("scenario") or {}
-    machine = meta.get("machine") or {}
+    machine = meta.get("machine_simulated") or meta.get("machine") or {}
     teeth = machine.get("teeth")
     parts = []
     if teeth:
@@ -514,7 +515,7 @@ def rig_figures(signals, out_dir: str | Path, channel: str | None = None) -> lis
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     meta = signals.metadata or {}
-    machine = meta.get("machine") or {}
+    machine = meta.get("machine_simulated") or meta.get("machine") or {}
     fs = float(signals.fs_hz)
     if channel is None:
         sensors = [c for c in signals.channels if c.endswith(("_acc_g", "_acc_m_s2"))]
@@ -565,7 +566,7 @@ def run_figures(signals, out_dir: str | Path) -> list[Path]:
     ----------
     signals : Signals
         A run (needs ``b1_x_m``, ``b1_y_m``, ``b4_x_m``, ``b4_y_m``); the marked
-        lines come from its ``metadata["machine"]`` and ``["fault_lines"]`` (none
+        lines come from its ``metadata["machine_simulated"]`` (else ``["machine"]``) and ``["fault_lines"]`` (none
         are marked when the metadata lacks them).
     out_dir : str or Path
         Created when missing.
@@ -580,7 +581,7 @@ def run_figures(signals, out_dir: str | Path) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     meta = signals.metadata or {}
-    machine = meta.get("machine") or {}
+    machine = meta.get("machine_simulated") or meta.get("machine") or {}
     fault = meta.get("fault_lines") or {}
     fs = float(signals.fs_hz)
     x = np.asarray(signals.channels["b1_x_m"], dtype=float)

@@ -94,8 +94,15 @@ class Signals:
 
     @property
     def machine(self) -> dict:
-        """Characteristic frequencies of the machine (see :func:`faultgen.frequencies`)."""
+        """Characteristic frequencies of the machine at the speed its user reads, Hz: what the
+        features search (:func:`faultgen.model.kinematics.reported_machine_frequencies`)."""
         return self.metadata.get("machine", {})
+
+    @property
+    def machine_simulated(self) -> dict:
+        """Characteristic frequencies at the speed the run was simulated at, Hz (``faultgen
+        frequencies``); :attr:`machine` for a run without them (a real record, older files)."""
+        return self.metadata.get("machine_simulated") or self.machine
 
     def to_frame(self):
         """The run as a :class:`pandas.DataFrame`: ``time_s`` then one column per channel."""

@@ -339,8 +339,9 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
         ``simulation.fs_hz``, ``simulation.duration_s`` long, starting after
         ``simulation.settle_s``; metadata with the recipe, the labels, the
         machine frequencies at the speed a user reads for the run
-        (``operating.speed_reading_error_fraction``, docs/model.md §15.7; what
-        the features search), the fault's expected lines and solver statistics.
+        (``machine``: ``operating.speed_reading_error_fraction``, docs/model.md
+        §15.7; what the features search) and at the simulated speed
+        (``machine_simulated``), the fault's expected lines and solver statistics.
 
     Raises
     ------
@@ -366,10 +367,12 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
                               float(recipe["simulation.fs_hz"]), np.random.default_rng(seeds[1]))
     channels.update({k: v.astype(np.float32)
                      for k, v in _sensor_signals(sensors, record, layout, pre, seeds[3]).items()})
+    simulated = kinematics.machine_frequencies(recipe)
     metadata = {
         "recipe": recipe.to_dict(),
         "scenario": scenario_labels(recipe),
-        "machine": kinematics.reported_machine_frequencies(recipe),
+        "machine": kinematics.reported_machine_frequencies(recipe, simulated),
+        "machine_simulated": simulated,
         "fault_lines": kinematics.fault_lines(recipe),
         "solver": {**info, "settle_s": settle},
         "faultgen_version": __version__,

@@ -41,6 +41,23 @@ def test_override_syntax(text, key, value):
     assert parse_override(text) == (key, value)
 
 
+@pytest.mark.parametrize("e", [-0.05, 0.0, 0.05])
+def test_speed_reading_error_bounds_are_accepted(e):
+    r = load_recipe(RECIPES / "unity.toml", [f"operating.speed_reading_error_fraction={e}"])
+    assert r["operating.speed_reading_error_fraction"] == e
+
+
+def test_machine_frequencies_at_a_read_speed_beyond_the_recipe_bound():
+    """The read speed is not a recipe value: 500 Hz (the bound) read 1 % high is 505 Hz of kinematics."""
+    from faultgen.model.kinematics import machine_frequencies, reported_machine_frequencies
+
+    r = load_recipe(RECIPES / "unity.toml", ["operating.input_speed_hz=500", "operating.speed_reading_error_fraction=0.01"])
+    assert reported_machine_frequencies(r)["input_shaft_hz"] == pytest.approx(505.0, rel=1e-12)
+    assert machine_frequencies(r)["input_shaft_hz"] == 500.0
+    with pytest.raises(InputError, match="input_speed_hz = -1.0"):
+        machine_frequencies(r, -1.0)
+
+
 def test_overrides_apply():
     r = load_recipe(RECIPES / "unity.toml", ["fault.type=outer", "fault.order=11", "operating.input_speed_hz=25"])
     assert (r["fault.type"], r["fault.order"], r["operating.input_speed_hz"]) == ("outer", 11, 25.0)
@@ -57,6 +74,7 @@ BAD = [
     ({"operating": {"input_speed_hz": -20.0}}, "operating.input_speed_hz = -20.0"),
     ({"operating": {"input_speed_hz": "fast"}}, 'operating.input_speed_hz = "fast"'),
     ({"operating": {"speed_reading_error_fraction": 0.1}}, "operating.speed_reading_error_fraction = 0.1"),
+    ({"operating": {"speed_reading_error_fraction": -0.06}}, "operating.speed_reading_error_fraction = -0.06"),
     ({"shafts": {"length_m": -0.85}}, "shafts.length_m = -0.85"),
     ({"shafts": {"input_diameter_m": 0.0}}, "shafts.input_diameter_m = 0.0"),
     ({"shafts": {"gear_position_m": 1.2}}, "shafts.gear_position_m = 1.2"),

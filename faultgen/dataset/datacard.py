@@ -199,7 +199,9 @@ simulation, not an annotation.
   {r['operating']['input_torque_nm']:g} N m unless sampled
 - noise: white Gaussian sensor noise per channel at the scenario's `snr_db` ({noise_line})
 - features: {info['n_features']} per run (spectral lines, envelope, sidebands, order bands,
-  statistics), computed from the signals and the machine's kinematics, never from the label
+  statistics), computed from the signals and the machine's kinematics, never from the label;
+  the kinematics at the speed read for the run, `input_speed_hz` x (1 + e), where a recipe
+  samples the reading error e (`param__operating__speed_reading_error_fraction`)
 - stored: {_stored_text(info)}
 
 ## Files

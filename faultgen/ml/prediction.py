@@ -693,7 +693,8 @@ def _predict_signals(model: Model, path: Path, kind: str, fs_hz, speed_hz, chann
             raise InputError(f"--fs-hz {fs_hz:g}: the run {path.name} was sampled at {fs:g} Hz (its metadata)")
         speed = float(machine["input_shaft_hz"])
         if speed_hz is not None and not _same(float(speed_hz), speed):
-            raise InputError(f"--speed-hz {speed_hz:g}: the run {path.name} ran at {speed:g} Hz (its metadata)")
+            raise InputError(f"--speed-hz {speed_hz:g}: the run {path.name} gives {speed:g} Hz as its speed "
+                             "(its metadata)")
         names = list(sig.channels)
         mapping = parse_channel_map(channels, names, known=names)
         data = {ch: sig.channels[col] for col, ch in mapping.items()}

@@ -295,7 +295,7 @@ class OperatingConditionSplit:
             v = X[self.column].to_numpy(dtype=float)
         elif (self.column == "input_speed_hz" and isinstance(X, (list, tuple))
               and all(hasattr(s, "machine") for s in X)):
-            v = np.array([abs(float(s.machine["input_shaft_hz"])) for s in X], dtype=float)
+            v = np.array([abs(float((getattr(s, "machine_simulated", None) or s.machine)["input_shaft_hz"])) for s in X], dtype=float)
         else:
             raise InputError(f"OperatingConditionSplit column={self.column!r}: give the values as groups=, "
                              "or X as a DataFrame with that column")

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from ..errors import InputError
 from ..recipe import Recipe, shaft_speed_ratios
 from . import bearing as brg
 from .waviness import waviness_lines_hz
@@ -33,9 +34,12 @@ def bearing_geometry(recipe: Recipe, name: str) -> brg.BearingGeometry:
         contact_angle_rad=math.radians(b["contact_angle_deg"]))
 
 
-def shaft_speeds_hz(recipe: Recipe) -> dict[str, float]:
-    """Signed speed of every shaft, Hz, by name (through the meshes: f_gear = −f_pinion z1/z2)."""
-    f_in = recipe["operating.input_speed_hz"]
+def shaft_speeds_hz(recipe: Recipe, input_speed_hz: float | None = None) -> dict[str, float]:
+    """Signed speed of every shaft, Hz, by name (through the meshes: f_gear = −f_pinion z1/z2).
+
+    ``input_speed_hz`` overrides ``operating.input_speed_hz`` (Hz).
+    """
+    f_in = recipe["operating.input_speed_hz"] if input_speed_hz is None else float(input_speed_hz)
     return {name: ratio * f_in for name, ratio in shaft_speed_ratios(recipe).items()}
 
 
@@ -63,8 +67,10 @@ def machine_frequencies(recipe: Recipe, input_speed_hz: float | None = None) -> 
         ``contact_angle_deg``).
     """
     if input_speed_hz is not None:
-        recipe = recipe.with_overrides({"operating.input_speed_hz": float(input_speed_hz)})
-    speeds = shaft_speeds_hz(recipe)
+        input_speed_hz = float(input_speed_hz)
+        if not (math.isfinite(input_speed_hz) and input_speed_hz > 0):
+            raise InputError(f"input_speed_hz = {input_speed_hz!r}: allowed a finite number > 0 (Hz)")
+    speeds = shaft_speeds_hz(recipe, input_speed_hz)
     inp = recipe["operating.input_shaft"]
     bearings = {}
     for name, b in recipe.section("bearings").items():
@@ -90,7 +96,7 @@ def machine_frequencies(recipe: Recipe, input_speed_hz: float | None = None) -> 
     }
 
 
-def reported_machine_frequencies(recipe: Recipe) -> dict:
+def reported_machine_frequencies(recipe: Recipe, simulated: dict | None = None) -> dict:
     """:func:`machine_frequencies` at the speed a user reads for the run, not the one simulated.
 
     A real record's speed comes from a tachometer, a nameplate or a value noted by hand
@@ -102,10 +108,20 @@ def reported_machine_frequencies(recipe: Recipe) -> dict:
     in +-0.5 % is the domain randomisation of [2]_. Only the frequencies given to the
     features change; the dynamics run at ``input_speed_hz``.
 
+    Parameters
+    ----------
+    recipe : Recipe
+    simulated : dict, optional
+        :func:`machine_frequencies` of ``recipe`` (at the simulated speed) if already
+        computed: returned as it is when ``e = 0``.
+
     Returns
     -------
     dict
-        :func:`machine_frequencies` at the read speed, Hz.
+        :func:`machine_frequencies` at the read speed, Hz. ``Signals.metadata["machine"]``
+        of a simulated run (what its features read, as a real record's speed is what its
+        user knows); ``metadata["machine_simulated"]`` keeps the simulated speed's (the
+        theory a plot of the simulated spectrum marks).
 
     References
     ----------
@@ -118,7 +134,7 @@ def reported_machine_frequencies(recipe: Recipe) -> dict:
     """
     e = float(recipe["operating.speed_reading_error_fraction"])
     if e == 0.0:
-        return machine_frequencies(recipe)
+        return machine_frequencies(recipe) if simulated is None else simulated
     return machine_frequencies(recipe, recipe["operating.input_speed_hz"] * (1.0 + e))
 
 

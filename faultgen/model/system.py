@@ -612,7 +612,12 @@ def ball_angles(site: BearingSite, cage_angle_rad: float = 0.0) -> tuple[np.ndar
 
 
 class _BearingConstants(NamedTuple):
-    """What :func:`bearing_forces` hands the contact kernel for each bearing, the same at every call."""
+    """What :func:`bearing_forces` hands the contact kernel for each bearing, the same at every call.
+
+    The arrays are shared by every call on the System and must not be written to: the contact
+    kernel only reads them. They stay writable arrays because numba compiles a read-only array
+    as another type (a second specialisation of the cached kernel).
+    """
 
     cos_psi: tuple      #: per bearing, cos ψj of the balls at cage angle 0 (:func:`ball_angles`)
     sin_psi: tuple      #: per bearing, sin ψj

@@ -142,7 +142,7 @@ def run_task(spec):
             s = simulate(system, {"operating.input_speed_hz": float(speed)})
             for c in spec.channels:
                 rms[c].append(float(np.std(np.asarray(s.channels[c], dtype=float))))
-            machine.append(s.metadata["machine"])
+            machine.append(s.machine_simulated)
         return SweepResult(spec.key, np.asarray(spec.input_speeds_hz, float),
                            {c: np.asarray(v) for c, v in rms.items()}, machine, time.perf_counter() - t0)
     s = simulate(recipe)

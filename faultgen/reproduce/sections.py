@@ -5,7 +5,7 @@ output folder), writes its figures and returns a :class:`Section`: Markdown text
 the figure files and the :class:`~.statements.Statement` rows it checked.
 
 Predicted frequencies come from theory only: the kinematics of the machine
-(``RunResult.metadata["machine"]``, from
+(``RunResult.metadata["machine_simulated"]``, else ``["machine"]``, from
 :func:`faultgen.model.kinematics.machine_frequencies`) and the waviness table
 (``metadata["fault_lines"]``, from :func:`faultgen.model.waviness.waviness_lines_hz`).
 The simulation supplies only the measured side.
@@ -100,7 +100,8 @@ class Context:
         return self._spectra[k]
 
     def machine(self, key: str) -> dict:
-        return self.results[key].metadata["machine"]
+        meta = self.results[key].metadata
+        return meta.get("machine_simulated") or meta["machine"]
 
     def fault_lines(self, key: str) -> dict:
         return self.results[key].metadata["fault_lines"]

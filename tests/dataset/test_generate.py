@@ -387,3 +387,28 @@ def test_progress_bar_on_a_terminal_only(tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "stderr", quiet)
     generate(recipe, tmp_path / "quiet", jobs=1, quiet=True)
     assert quiet.getvalue() == ""
+
+
+def test_features_read_the_speed_read_for_the_run(tmp_path, tiny_writer):
+    """A recipe that samples the speed-reading error e (docs/model.md §15.7): the stored features are
+    those of the kinematics at input_speed_hz (1 + e), recomputed from the stored signals (the reader
+    rebuilds that metadata), while the scenario table keeps the simulated speed and e."""
+    from faultgen.features import extract_features
+    from faultgen.recipe import load_recipe
+
+    path = tiny_writer(tmp_path / "read.toml", n=3,
+                       extra='"operating.speed_reading_error_fraction" = {min = -0.005, max = 0.005}\n')
+    generate(load_recipe(path), tmp_path / "ds", jobs=1, quiet=True)
+    ds = load_dataset(tmp_path / "ds")
+    scen = ds.scenarios
+    for sid in scen["scenario_id"]:
+        row = scen[scen["scenario_id"] == sid].iloc[0]
+        e = float(row["param__operating__speed_reading_error_fraction"])
+        assert 0 < abs(e) <= 0.005
+        stored = ds.scenario_signals(sid)
+        assert stored.machine_simulated["input_shaft_hz"] == row["input_speed_hz"]
+        assert stored.machine["input_shaft_hz"] == pytest.approx(row["input_speed_hz"] * (1 + e), rel=1e-12)
+        feats = extract_features(stored)
+        names = list(feats)
+        frow = ds.features[ds.features["scenario_id"] == sid].iloc[0]
+        np.testing.assert_array_equal(frow[names].to_numpy(dtype=float), np.array([feats[k] for k in names]))

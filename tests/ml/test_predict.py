@@ -138,7 +138,7 @@ def test_refusals(trained, b1_model, run_files, tmp_path):
     txt.write_text("1,2,3\n")
     assert "allowed" in _refusal(model_dir, txt, **ext)
     # a run's metadata wins: a contradicting --speed-hz is refused
-    assert "ran at 21" in _refusal(model_dir, run_files["parquet"], speed_hz=25.0)
+    assert "gives 21 Hz as its speed" in _refusal(model_dir, run_files["parquet"], speed_hz=25.0)
 
 
 def test_cli_predict(trained, run_files, tmp_path):
