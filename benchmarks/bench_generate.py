@@ -97,6 +97,17 @@ MEASURED = {
                     "2_cores": {"sim_s_per_wall_s": 24.1, "outside_kernel_share": 0.501, "features_share": 0.156,
                                 "encode_share": 0.110, "start_idle_consolidate_share": 0.126}, "speedup": 1.85},
 }
+#: the rig's record (recipes/cwru_train.toml, 192 scenarios), 2026-12-15 12:08-12:13 UTC, load 1.2-1.6 (the
+#: bench's own): after the cheaper System build (b455a51) and, run just before it, the tree before (78665e1)
+MEASURED_RIG = {
+    "when": "2026-12-15 12:08-12:13 UTC, load 1.2-1.6",
+    "now": {"one_core": {"sim_s_per_wall_s": 6.9, "outside_kernel_share": 0.710, "system_share": 0.325},
+            "2_cores": {"sim_s_per_wall_s": 12.8, "outside_kernel_share": 0.728, "system_share": 0.305},
+            "speedup": 1.85},
+    "tree_before": {"one_core": {"sim_s_per_wall_s": 5.7, "outside_kernel_share": 0.758, "system_share": 0.405},
+                    "2_cores": {"sim_s_per_wall_s": 11.2, "outside_kernel_share": 0.768, "system_share": 0.381},
+                    "speedup": 1.95},
+}
 
 _DRIVER = r"""
 import json, sys, time
@@ -270,7 +281,8 @@ def main(argv=None, quick: bool = False) -> dict:
               "memory": {str(k): {"scenarios": k, "peak_rss_bytes": v["peak_rss_bytes"],
                                   "worker_peak_rss_bytes": v["worker_peak_rss_bytes"], "wall_s": v["total_wall_s"]}
                          for k, v in memory.items()},
-              "before": BEFORE, "measured": MEASURED, "rig": rig}
+              "before": BEFORE, "measured": MEASURED,
+              "measured_rig": MEASURED_RIG, "rig": rig}
     w = 34
     print(f"dataset generation end to end (fresh process: imports, workers, System, consolidation): "
           f"{n} scenarios of {simulated_s:g} s simulated ({q['kept_s']:g} s kept) "
@@ -333,6 +345,11 @@ def main(argv=None, quick: bool = False) -> dict:
         print(f"last recorded ({MEASURED['when']}): 1 core {m1['sim_s_per_wall_s']:.1f}, {cores} workers "
               f"{mj['sim_s_per_wall_s']:.1f} simulated s per wall s, outside the kernel "
               f"{m1['outside_kernel_share']:.1%} / {mj['outside_kernel_share']:.1%}")
+    r1, rj = MEASURED_RIG["now"]["one_core"], MEASURED_RIG["now"].get(f"{cores}_cores")
+    if rig is not None and rj is not None and Path(rig["recipe"]).name == "cwru_train.toml":
+        print(f"  cwru_train.toml last recorded ({MEASURED_RIG['when']}): 1 core {r1['sim_s_per_wall_s']:.1f}, "
+              f"{cores} workers {rj['sim_s_per_wall_s']:.1f}, outside the kernel "
+              f"{r1['outside_kernel_share']:.1%} / {rj['outside_kernel_share']:.1%}")
     runs = [("", one, many)] + ([(f" ({Path(rig['recipe']).name})", rig["one_core"], rig["all_cores"])]
                                 if rig is not None else [])
     for name, r1, rj in runs:
