@@ -288,8 +288,9 @@ def main(argv=None) -> dict:
     for key, (metric, target) in TARGETS.items():
         if key in results:
             got = results[key]["rf"][metric]
-            print(f"target {key}: {metric} >= {target:.2f}: rf {got:.3f} ({'met' if got >= target else 'not met'}), "
-                  f"envelope rule {results[key]['envelope-rule'][metric]:.3f}")
+            # four decimals: 32/33 = 0.9697 must not read as the 0.97 it misses
+            print(f"target {key}: {metric} >= {target:.2f}: rf {got:.4f} ({'met' if got >= target else 'not met'}), "
+                  f"envelope rule {results[key]['envelope-rule'][metric]:.4f}")
     for key in [k for k in results if k.endswith(" severity")]:
         print_severity(key, results[key])
     figure = cache / "sim_to_real_confusion.png"
