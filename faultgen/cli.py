@@ -381,9 +381,10 @@ def build_parser() -> argparse.ArgumentParser:
                    choices=["fault_type", "fault_order", "fault_bearing", "fault_size_m"],
                    help="the class to predict (default fault_type), or fault_size_m: a regressor of the defect size, "
                         "m, trained on the faulty rows only (--model rf or hgb)")
-    p.add_argument("--split", default="speed", choices=["speed", "group", "random", "extrapolate"],
-                   help="held-out rows: interleaved speeds (default), operating groups, random, or the top "
-                        "third of the speed range (extrapolate)")
+    p.add_argument("--split", default="speed", metavar="SPLIT",
+                   help="held-out rows: speed (interleaved speeds, default), group (operating groups), random, "
+                        "extrapolate (the top third of the speed range), or domain:KEY (the top and the bottom "
+                        "third of a sampled recipe key's draws, e.g. domain:sensors.DE.resonance_scale)")
     p.add_argument("--model", default="rf", choices=["rf", "hgb", "logreg", "envelope-rule"],
                    help="rf (default: the best held-out-speed learning curve, README \"Classifiers\"), hgb, logreg, "
                         "envelope-rule (the training-free expert rule, saved like a model)")

@@ -181,7 +181,7 @@ def evaluate(table, target: str = "fault_type", split: str = "speed", model: str
         A features table: the label columns (README.md, "Datasets") and feature columns, e.g.
         ``faultgen.load_dataset(dir).features``.
     target : {"fault_type", "fault_order", "fault_bearing"}
-    split : {"speed", "group", "random", "extrapolate"}
+    split : {"speed", "group", "random", "extrapolate"} or "domain:<recipe key>"
         See :mod:`faultgen.ml.splits`.
     model : {"hgb", "rf", "logreg"}
         See :mod:`faultgen.ml.models`.

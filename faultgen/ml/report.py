@@ -97,6 +97,12 @@ def split_sentence(ev: dict) -> str:
         lo, hi = d["train_speed_range_hz"]
         tlo, thi = d["test_speed_range_hz"]
         return f"extrapolation: trained on {lo:.4g}-{hi:.4g} Hz, tested on {tlo:.4g}-{thi:.4g} Hz ({d['rule']})"
+    if "column" in d:
+        (a, b), (c, e) = d["test_ranges"]
+        return (f"held-out domain, {d['column'].removeprefix('param__').replace('__', '.')} "
+                f"(drawn {d['range'][0]:.4g}-{d['range'][1]:.4g}): tested on {a:.4g}-{b:.4g}, then on {c:.4g}-{e:.4g}, "
+                f"each trained on the rest ({d['not_drawn']} rows without it trained on in both); pooled out-of-fold "
+                f"predictions, n_train is the mean per fold")
     return f"{d['rule']}. WARNING: {d['warning']}"
 
 

@@ -64,7 +64,7 @@ import numpy as np
 
 from ..errors import InputError
 from .models import SEVERITY_TARGET, feature_columns, to_finite_or_nan
-from .splits import SPLITS, make_split
+from .splits import check_split, make_split, with_split_column
 
 __all__ = ["REGRESSORS", "SEVERITY_TARGET", "LOG_TARGET", "make_regressor", "severity_mask", "severity_metrics",
            "evaluate_severity", "train_severity", "segment_sizes"]
@@ -204,7 +204,7 @@ def evaluate_severity(table, split: str = "speed", model: str = "rf", *, feature
     table : pandas.DataFrame
         Faulty rows only (:func:`severity_mask`), with ``fault_type``, ``fault_size_m``
         (m), ``input_speed_hz`` and the feature columns.
-    split : {"speed", "group", "random", "extrapolate"}
+    split : {"speed", "group", "random", "extrapolate"} or "domain:<recipe key>"
         :mod:`faultgen.ml.splits`; the random split is stratified by fault type.
     model : {"rf", "hgb"}
     features : list of str
@@ -262,7 +262,7 @@ def train_severity(dir, split: str = "speed", out=None, model: str = "rf", *, ch
     ----------
     dir : path
         Dataset directory (``faultgen generate``) of spalls: ``fault_size_m`` sampled (m).
-    split : {"speed", "group", "random", "extrapolate"}
+    split : {"speed", "group", "random", "extrapolate"} or "domain:<recipe key>"
         Evaluation split of the faulty rows (:mod:`faultgen.ml.splits`).
     out : path, optional
         Model directory; default ``DIR/models/fault_size_m-<model>``.
@@ -301,12 +301,12 @@ def train_severity(dir, split: str = "speed", out=None, model: str = "rf", *, ch
     if model not in REGRESSORS:
         raise InputError(f"--model {model}: --target {SEVERITY_TARGET} takes a regressor; allowed "
                          f"{' | '.join(REGRESSORS)}")
-    if split not in SPLITS:
-        raise InputError(f"--split {split!r}: allowed {' | '.join(SPLITS)}")
+    check_split(split)
     ds = load_dataset(dir)
     table = ds.features
     if len(table) == 0:
         raise InputError(f"{dir}: the dataset has no finished scenario")
+    table = with_split_column(table, ds.scenarios, split)
     if SEVERITY_TARGET not in table.columns or "fault_type" not in table.columns:
         raise InputError(f"--target {SEVERITY_TARGET}: {dir} has no {SEVERITY_TARGET} column; allowed a dataset "
                          "of spalls (fault.size_m)")

@@ -26,6 +26,18 @@ as much as diagnosis. The default splits hold whole operating conditions out:
 ``"random"``: stratified random 25 % test split (seed 0)
     Allowed for comparison; rows of one operating condition land on both sides, so its
     scores are *optimistic* (flagged in the report and the JSON).
+``"domain:KEY"``: a held-out part of a randomised parameter's range
+    ``KEY`` is a recipe key the dataset's recipe samples (its ``param__`` column of the
+    scenarios table, e.g. ``domain:sensors.DE.background_density_m_s2_rthz``). Two
+    folds: the scenarios above the parameter's 2/3 quantile held out (trained on the
+    rest), then those below its 1/3 quantile; scores are those of the pooled
+    out-of-fold predictions. Scenarios where the key is not drawn (``fault.size_m`` of a
+    healthy run) are trained on in both folds and never tested. Quantiles, not the value range, so that a log-uniform
+    draw holds out a third of the rows. A model that has to extrapolate in what the
+    domain randomisation varies is scored on a shift, the way a rig the simulation
+    does not know shifts it (Tobin et al. 2017); the random split scores it inside the
+    randomised box. Needs the parameter column on the table
+    (:func:`with_split_column`).
 """
 from __future__ import annotations
 
@@ -36,9 +48,11 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = ["SPLITS", "MAX_LEVELS", "N_BINS", "Fold", "Split", "levels", "speed_bins", "operating_groups",
-           "make_split", "OperatingConditionSplit"]
+           "make_split", "check_split", "split_column", "with_split_column", "OperatingConditionSplit"]
 
 SPLITS = ("speed", "group", "random", "extrapolate")
+#: Prefix of the domain splits, ``domain:<recipe key>`` (module docstring).
+DOMAIN_PREFIX = "domain:"
 #: At most this many distinct values: each is its own bin.
 MAX_LEVELS = 24
 #: Otherwise this many bins of equal width.
@@ -64,7 +78,7 @@ class Split:
     Attributes
     ----------
     name : str
-        ``speed`` | ``group`` | ``random``.
+        ``speed`` | ``group`` | ``random`` | ``extrapolate`` | ``domain:<key>``.
     folds : list of Fold
         One fold (speed, random) or several (group).
     optimistic : bool
@@ -190,6 +204,84 @@ def _extrapolate_split(table) -> Split:
     return Split("extrapolate", [Fold(train, test)], False, detail)
 
 
+def check_split(split) -> str:
+    """``split`` if it names a split (:data:`SPLITS` or ``domain:<recipe key>``), else one line.
+
+    Raises
+    ------
+    InputError
+        Anything else.
+    """
+    if isinstance(split, str) and (split in SPLITS or (split.startswith(DOMAIN_PREFIX)
+                                                      and split[len(DOMAIN_PREFIX):].strip())):
+        return split
+    raise InputError(f"--split {split!r}: allowed {' | '.join(SPLITS)} | domain:<a sampled recipe key>")
+
+
+def split_column(split: str) -> str | None:
+    """The scenarios-table column a split reads beyond the labels: ``param__<key>`` (dots as ``__``) of a
+    ``domain:<key>`` split, else None."""
+    if not split.startswith(DOMAIN_PREFIX):
+        return None
+    return "param__" + split[len(DOMAIN_PREFIX):].strip().replace(".", "__")
+
+
+def with_split_column(features, scenarios, split: str):
+    """The features table with the column :func:`split_column` names, taken from the scenarios
+    table by ``scenario_id`` (the table itself when the split needs none).
+
+    The column is never a feature (:func:`faultgen.ml.models.feature_columns` leaves out
+    every ``param__`` column).
+
+    Raises
+    ------
+    InputError
+        The dataset's recipe does not sample that key.
+    """
+    col = split_column(split)
+    if col is None or col in features.columns:
+        return features
+    if col not in scenarios.columns:
+        sampled = sorted(c.removeprefix("param__").replace("__", ".") for c in scenarios.columns
+                         if c.startswith("param__"))
+        raise InputError(f"--split {split}: the dataset's recipe does not sample {split[len(DOMAIN_PREFIX):]}; "
+                         f"allowed one of {', '.join(sampled) or '(no sampled key)'}")
+    values = scenarios.set_index("scenario_id")[col]
+    out = features.copy()
+    out[col] = features["scenario_id"].map(values).to_numpy()
+    return out
+
+
+def _domain_split(table, split: str) -> Split:
+    import pandas as pd
+
+    col = split_column(split)
+    if col not in table.columns:
+        raise InputError(f"--split {split}: the table has no {col} column (faultgen.ml.splits.with_split_column)")
+    raw = table[col]
+    num = pd.to_numeric(raw, errors="coerce")
+    v = num.to_numpy(dtype=float)
+    drawn = np.isfinite(v)
+    if (raw.notna() & ~drawn).any() or not drawn.any():
+        raise InputError(f"--split {split}: {col} has values that are not finite numbers; allowed a numeric "
+                         "sampled key")
+    lo, hi = (float(q) for q in np.quantile(v[drawn], [1.0 / 3.0, 2.0 / 3.0]))
+    folds, held = [], []
+    for name, test in (("above the 2/3 quantile", drawn & (v > hi)), ("below the 1/3 quantile", drawn & (v < lo))):
+        if test.all() or not test.any():
+            raise InputError(f"--split {split}: holding out the rows {name} of {col} leaves "
+                             f"{int((~test).sum())} training and {int(test.sum())} test rows; allowed a key "
+                             "with more distinct values")
+        folds.append(Fold(np.flatnonzero(~test), np.flatnonzero(test)))
+        held.append([float(v[test].min()), float(v[test].max())])
+    detail = {"rule": "two folds: the rows above the parameter's 2/3 quantile held out, then those below its "
+                      "1/3 quantile (pooled out-of-fold scores); rows where it is not drawn (a key of other "
+                      "fault types) are trained on in both",
+              "column": col, "quantiles": [lo, hi], "test_ranges": held,
+              "range": [float(v[drawn].min()), float(v[drawn].max())], "not_drawn": int((~drawn).sum())}
+    return Split(split, folds, False, detail)
+
+
 def make_split(table, split: str, y=None) -> Split:
     """The :class:`Split` ``split`` of a features table (pandas DataFrame with the label columns).
 
@@ -206,6 +298,8 @@ def make_split(table, split: str, y=None) -> Split:
         return _random_split(table, y if y is not None else np.zeros(len(table)))
     if split == "extrapolate":
         return _extrapolate_split(table)
+    if check_split(split).startswith(DOMAIN_PREFIX):
+        return _domain_split(table, split)
     raise InputError(f"split {split!r}: allowed {' | '.join(SPLITS)}")
 
 

@@ -22,7 +22,7 @@ from ..errors import InputError
 from .evaluation import check_target, decode_labels, encode_labels, evaluate, thread_limit
 from .feature_sets import select_feature_set
 from .models import MODELS, RULE_MODELS, SEVERITY_TARGET, TARGETS, class_order, feature_columns, make_model
-from .splits import SPLITS
+from .splits import check_split, with_split_column
 
 __all__ = ["train", "dataset_feature_config", "model_geometry", "geometry_recipe", "ModelFacts", "model_facts"]
 
@@ -277,7 +277,7 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
     target : {"fault_type", "fault_order", "fault_bearing", "fault_size_m"}
         A class to predict, or ``"fault_size_m"``: the defect size, m, by a regressor trained on the
         faulty rows only (:func:`faultgen.ml.severity.train_severity`, whose result it returns).
-    split : {"speed", "group", "random", "extrapolate"}
+    split : {"speed", "group", "random", "extrapolate"} or "domain:<recipe key>"
         Evaluation split (:mod:`faultgen.ml.splits`); ``random`` is reported optimistic.
     out : path, optional
         Model directory; default ``DIR/models/<target>-<model>``. Replaced if it holds
@@ -331,14 +331,14 @@ def train(dir, target: str = "fault_type", split: str = "speed", out=None, model
                               compare=compare, random_state=random_state)
     if target not in TARGETS:
         raise InputError(f"--target {target!r}: allowed {' | '.join(TARGETS + (SEVERITY_TARGET,))}")
-    if split not in SPLITS:
-        raise InputError(f"--split {split!r}: allowed {' | '.join(SPLITS)}")
+    check_split(split)
     if model not in MODELS and model not in RULE_MODELS:
         raise InputError(f"--model {model!r}: allowed {' | '.join(list(MODELS) + list(RULE_MODELS))}")
     ds = load_dataset(dir)
     table = ds.features
     if len(table) == 0:
         raise InputError(f"{dir}: the dataset has no finished scenario")
+    table = with_split_column(table, ds.scenarios, split)
     out = check_model_out(out if out is not None else Path(ds.path) / "models" / f"{target}-{model}")
     info = ds.info
     available = ds.channels

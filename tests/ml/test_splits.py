@@ -73,3 +73,49 @@ def test_levels_keeps_inf_apart_and_rejects_unknown_split():
     assert list(codes) == [0, 1, 2, 0] and ranges[-1] == (np.inf, np.inf)
     with pytest.raises(InputError, match="allowed speed"):
         make_split(frame([1.0, 2.0, 3.0]), "kfold")
+
+
+# --------------------------------------------------------------------------- domain splits
+def test_domain_split_holds_out_the_top_and_the_bottom_third_of_a_log_uniform_draw():
+    """Quantiles, not the value range: a log-uniform draw over a decade and a half holds out a third of
+    the rows each way (the top third of its *range* would hold out ~13 %), and no test value of a fold lies
+    inside the training values' range on its side."""
+    from faultgen.ml.splits import with_split_column
+
+    rng = np.random.default_rng(1)
+    n = 300
+    values = np.exp(rng.uniform(np.log(3e-4), np.log(6e-3), n))
+    scenarios = pd.DataFrame({"scenario_id": np.arange(n)[::-1],
+                              "param__sensors__DE__background_density_m_s2_rthz": values[::-1]})
+    features = pd.DataFrame({"scenario_id": np.arange(n), "x": np.zeros(n)})
+    table = with_split_column(features, scenarios, "domain:sensors.DE.background_density_m_s2_rthz")
+    np.testing.assert_array_equal(table["param__sensors__DE__background_density_m_s2_rthz"], values)
+    sp = make_split(table, "domain:sensors.DE.background_density_m_s2_rthz")
+    top, bottom = sp.folds
+    assert len(top.test) == len(bottom.test) == n // 3
+    assert values[top.test].min() > values[top.train].max()
+    assert values[bottom.test].max() < values[bottom.train].min()
+    assert not set(top.test) & set(bottom.test) and not sp.optimistic
+    assert sp.detail["test_ranges"] == [[values[top.test].min(), values[top.test].max()],
+                                        [values[bottom.test].min(), values[bottom.test].max()]]
+
+
+def test_domain_split_refusals_are_one_line():
+    from faultgen.ml.splits import check_split, with_split_column
+
+    scenarios = pd.DataFrame({"scenario_id": [0, 1, 2], "param__fault__type": ["none", "inner", "ball"],
+                              "param__operating__gravity_m_s2": [9.81, 9.81, 9.81]})
+    features = pd.DataFrame({"scenario_id": [0, 1, 2]})
+    with pytest.raises(InputError, match=r"does not sample sensors\.DE\.x; allowed one of fault\.type, "
+                                         r"operating\.gravity_m_s2"):
+        with_split_column(features, scenarios, "domain:sensors.DE.x")
+    with pytest.raises(InputError, match="not finite numbers"):
+        make_split(with_split_column(features, scenarios, "domain:fault.type"), "domain:fault.type")
+    with pytest.raises(InputError, match="more distinct values"):
+        make_split(with_split_column(features, scenarios, "domain:operating.gravity_m_s2"),
+                   "domain:operating.gravity_m_s2")
+    for bad in ("domain:", "domain: ", "bogus", None):
+        with pytest.raises(InputError, match="allowed speed"):
+            check_split(bad)
+    assert check_split("domain:fault.size_m") == "domain:fault.size_m"
+    assert with_split_column(features, scenarios, "speed") is features

@@ -133,12 +133,35 @@ def test_other_targets_and_models(table, target, labels):
         assert ev["macro_f1"] > ev["chance_macro_f1"] + margin, (target, model, ev["macro_f1"])
 
 
+def test_cli_train_on_a_held_out_domain(ml_dataset, tmp_path):
+    """--split domain:KEY from the CLI: the rows above the 2/3 quantile of the sampled waviness amplitude
+    held out, then those below the 1/3 quantile; every one of them predicted once, out of fold."""
+    import pandas as pd
+
+    proc = subprocess.run([sys.executable, "-m", "faultgen.cli", "train", str(ml_dataset[0]), "--split",
+                           "domain:fault.amplitude_m", "--model", "logreg", "--out", str(tmp_path / "m"), "--json"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    d = doc["split_detail"]
+    amplitude = pd.read_parquet(ml_dataset[0] / "scenarios.parquet")["param__fault__amplitude_m"].astype(float)
+    lo, hi = np.quantile(amplitude.dropna(), [1 / 3, 2 / 3])
+    assert doc["split"] == "domain:fault.amplitude_m" and d["column"] == "param__fault__amplitude_m"
+    assert d["quantiles"] == pytest.approx([lo, hi], rel=1e-12)
+    assert doc["n_test"] == int((amplitude > hi).sum() + (amplitude < lo).sum())
+    assert d["not_drawn"] == int(amplitude.isna().sum()) > 0      # the healthy runs: trained on, never tested
+    assert doc["optimistic"] is False and doc["macro_f1"] > doc["chance_macro_f1"]
+    assert "param__fault__amplitude_m" not in json.loads((tmp_path / "m" / "model.json").read_text())["features"]
+
+
 def test_bad_train_inputs(ml_dataset, tmp_path):
     d = ml_dataset[0]
     with pytest.raises(InputError, match="--target"):
         train(d, target="fault_amplitude_m", out=tmp_path / "a")
     with pytest.raises(InputError, match="--split"):
         train(d, split="kfold", out=tmp_path / "a")
+    with pytest.raises(InputError, match="does not sample sensors.DE.resonance_scale"):
+        train(d, split="domain:sensors.DE.resonance_scale", out=tmp_path / "a")
     with pytest.raises(InputError, match="--model"):
         train(d, model="svm", out=tmp_path / "a")
     with pytest.raises(InputError, match="dataset"):
