@@ -174,6 +174,15 @@ def _mib(b) -> str:
     return f"{b / 2 ** 20:.0f} MiB"
 
 
+def _print_recorded(prefix: str, record: dict, cores: int) -> None:
+    """The 'last recorded' line of a :data:`MEASURED`-shaped record, if it has a run on ``cores`` workers."""
+    m1, mj = record["now"]["one_core"], record["now"].get(f"{cores}_cores")
+    if mj is not None:
+        print(f"{prefix}last recorded ({record['when']}): 1 core {m1['sim_s_per_wall_s']:.1f}, {cores} workers "
+              f"{mj['sim_s_per_wall_s']:.1f} simulated s per wall s, outside the kernel "
+              f"{m1['outside_kernel_share']:.1%} / {mj['outside_kernel_share']:.1%}")
+
+
 def measure(recipe_path: str, scenarios: int, cores: int, repeat: int = 1, code: Path = ROOT) -> dict:
     """Timed runs of one recipe end to end: on one core and on ``cores`` workers, the fastest of ``repeat``.
 
@@ -340,16 +349,9 @@ def main(argv=None, quick: bool = False) -> dict:
     if rig is not None:
         print(f"  {Path(rig['recipe']).name}: single core {rig['one_core']['sim_s_per_wall_s']:.1f}; "
               f"{cores} workers: {rig['all_cores']['sim_s_per_wall_s']:.1f}")
-    m1, mj = MEASURED["now"]["one_core"], MEASURED["now"].get(f"{cores}_cores")
-    if mj is not None:
-        print(f"last recorded ({MEASURED['when']}): 1 core {m1['sim_s_per_wall_s']:.1f}, {cores} workers "
-              f"{mj['sim_s_per_wall_s']:.1f} simulated s per wall s, outside the kernel "
-              f"{m1['outside_kernel_share']:.1%} / {mj['outside_kernel_share']:.1%}")
-    r1, rj = MEASURED_RIG["now"]["one_core"], MEASURED_RIG["now"].get(f"{cores}_cores")
-    if rig is not None and rj is not None and Path(rig["recipe"]).name == "cwru_train.toml":
-        print(f"  cwru_train.toml last recorded ({MEASURED_RIG['when']}): 1 core {r1['sim_s_per_wall_s']:.1f}, "
-              f"{cores} workers {rj['sim_s_per_wall_s']:.1f}, outside the kernel "
-              f"{r1['outside_kernel_share']:.1%} / {rj['outside_kernel_share']:.1%}")
+    _print_recorded("", MEASURED, cores)
+    if rig is not None and Path(rig["recipe"]).name == "cwru_train.toml":
+        _print_recorded("  cwru_train.toml ", MEASURED_RIG, cores)
     runs = [("", one, many)] + ([(f" ({Path(rig['recipe']).name})", rig["one_core"], rig["all_cores"])]
                                 if rig is not None else [])
     for name, r1, rj in runs:

@@ -11,7 +11,8 @@ Protocol (README, "Sim-to-real"):
    BPFI/BPFO/2 BSF within 2 % over the median envelope level, threshold 5 fixed in advance);
 3. ``faultgen predict`` both on the real recordings given by path (the recordings schema of
    README, "Real recordings": one row per record; the model in segments of its training
-   length with a vote, the rule on each record whole), which are never used for anything else: no
+   length, classifying the mean of their features, the rule on each record whole), which are
+   never used for anything else: no
    training, no threshold, no feature choice and no hyperparameter depends on them;
 4. print accuracy, macro-F1 and per-class recall of both (and of the model with the segments'
    majority vote instead of their mean features, ``rf-vote``), over all records and over the

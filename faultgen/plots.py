@@ -36,6 +36,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .features.spectra import AmplitudeSpectrum, amplitude_spectrum
+from .signals import simulated_machine
 
 __all__ = [
     "MarkedLine",
@@ -456,7 +457,7 @@ def save_figure(fig, path: str | Path, dpi: int = 100) -> Path:
 
 def _describe(meta: Mapping) -> str:
     sc = meta.get("scenario") or {}
-    machine = meta.get("machine_simulated") or meta.get("machine") or {}
+    machine = simulated_machine(meta)
     teeth = machine.get("teeth")
     parts = []
     if teeth:
@@ -515,7 +516,7 @@ def rig_figures(signals, out_dir: str | Path, channel: str | None = None) -> lis
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     meta = signals.metadata or {}
-    machine = meta.get("machine_simulated") or meta.get("machine") or {}
+    machine = simulated_machine(meta)
     fs = float(signals.fs_hz)
     if channel is None:
         sensors = [c for c in signals.channels if c.endswith(("_acc_g", "_acc_m_s2"))]
@@ -581,7 +582,7 @@ def run_figures(signals, out_dir: str | Path) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     meta = signals.metadata or {}
-    machine = meta.get("machine_simulated") or meta.get("machine") or {}
+    machine = simulated_machine(meta)
     fault = meta.get("fault_lines") or {}
     fs = float(signals.fs_hz)
     x = np.asarray(signals.channels["b1_x_m"], dtype=float)

@@ -46,6 +46,14 @@ def channel_names(bearings=BEARINGS, housings=()) -> list[str]:
     return names + [f"{b.lower()}_housing_{q}" for b in housings for q in HOUSING_QUANTITIES]
 
 
+def simulated_machine(metadata) -> dict:
+    """The kinematics at the speed a run was simulated at, Hz, of its metadata
+    (``metadata["machine_simulated"]``, :func:`faultgen.model.kinematics.machine_metadata`), else
+    ``metadata["machine"]`` (a real record, older files), else ``{}``."""
+    metadata = metadata or {}
+    return metadata.get("machine_simulated") or metadata.get("machine") or {}
+
+
 @dataclass
 class Signals:
     """Sampled channels of one run.
@@ -95,14 +103,14 @@ class Signals:
     @property
     def machine(self) -> dict:
         """Characteristic frequencies of the machine at the speed its user reads, Hz: what the
-        features search (:func:`faultgen.model.kinematics.reported_machine_frequencies`)."""
+        features search (:func:`faultgen.model.kinematics.machine_metadata`)."""
         return self.metadata.get("machine", {})
 
     @property
     def machine_simulated(self) -> dict:
-        """Characteristic frequencies at the speed the run was simulated at, Hz (``faultgen
-        frequencies``); :attr:`machine` for a run without them (a real record, older files)."""
-        return self.metadata.get("machine_simulated") or self.machine
+        """Characteristic frequencies at the speed the run was simulated at, Hz
+        (:func:`simulated_machine` of its metadata)."""
+        return simulated_machine(self.metadata)
 
     def to_frame(self):
         """The run as a :class:`pandas.DataFrame`: ``time_s`` then one column per channel."""

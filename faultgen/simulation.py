@@ -367,12 +367,10 @@ def simulate(recipe_or_system, scenario: Mapping[str, Any] | Recipe | None = Non
                               float(recipe["simulation.fs_hz"]), np.random.default_rng(seeds[1]))
     channels.update({k: v.astype(np.float32)
                      for k, v in _sensor_signals(sensors, record, layout, pre, seeds[3]).items()})
-    simulated = kinematics.machine_frequencies(recipe)
     metadata = {
         "recipe": recipe.to_dict(),
         "scenario": scenario_labels(recipe),
-        "machine": kinematics.reported_machine_frequencies(recipe, simulated),
-        "machine_simulated": simulated,
+        **kinematics.machine_metadata(recipe),
         "fault_lines": kinematics.fault_lines(recipe),
         "solver": {**info, "settle_s": settle},
         "faultgen_version": __version__,

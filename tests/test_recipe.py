@@ -49,10 +49,10 @@ def test_speed_reading_error_bounds_are_accepted(e):
 
 def test_machine_frequencies_at_a_read_speed_beyond_the_recipe_bound():
     """The read speed is not a recipe value: 500 Hz (the bound) read 1 % high is 505 Hz of kinematics."""
-    from faultgen.model.kinematics import machine_frequencies, reported_machine_frequencies
+    from faultgen.model.kinematics import machine_frequencies, machine_metadata
 
     r = load_recipe(RECIPES / "unity.toml", ["operating.input_speed_hz=500", "operating.speed_reading_error_fraction=0.01"])
-    assert reported_machine_frequencies(r)["input_shaft_hz"] == pytest.approx(505.0, rel=1e-12)
+    assert machine_metadata(r)["machine"]["input_shaft_hz"] == pytest.approx(505.0, rel=1e-12)
     assert machine_frequencies(r)["input_shaft_hz"] == 500.0
     with pytest.raises(InputError, match="input_speed_hz = -1.0"):
         machine_frequencies(r, -1.0)

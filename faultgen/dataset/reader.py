@@ -251,10 +251,8 @@ class Dataset:
         names = [c for c in self.channels if c in table.column_names]
         channels = {n: _decoded(table, n, 0) for n in names}
         recipe = self.scenario_recipe(scenario_id)
-        simulated = kinematics.machine_frequencies(recipe)
         meta = {"recipe": recipe.to_dict(), "scenario": scenario_labels(recipe),
-                "machine": kinematics.reported_machine_frequencies(recipe, simulated),
-                "machine_simulated": simulated, "fault_lines": kinematics.fault_lines(recipe),
+                **kinematics.machine_metadata(recipe), "fault_lines": kinematics.fault_lines(recipe),
                 "faultgen_version": __version__, "schema_version": SCHEMA_VERSION,
                 "dataset": str(self.path), "scenario_id": int(scenario_id)}
         return Signals(channels=channels, fs_hz=float(table.column("fs_hz")[0].as_py()), metadata=meta)

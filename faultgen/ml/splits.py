@@ -298,9 +298,7 @@ def make_split(table, split: str, y=None) -> Split:
         return _random_split(table, y if y is not None else np.zeros(len(table)))
     if split == "extrapolate":
         return _extrapolate_split(table)
-    if check_split(split).startswith(DOMAIN_PREFIX):
-        return _domain_split(table, split)
-    raise InputError(f"split {split!r}: allowed {' | '.join(SPLITS)}")
+    return _domain_split(table, check_split(split))   # a domain split, or the one-line refusal
 
 
 class OperatingConditionSplit:
@@ -389,7 +387,7 @@ class OperatingConditionSplit:
             v = X[self.column].to_numpy(dtype=float)
         elif (self.column == "input_speed_hz" and isinstance(X, (list, tuple))
               and all(hasattr(s, "machine") for s in X)):
-            v = np.array([abs(float((getattr(s, "machine_simulated", None) or s.machine)["input_shaft_hz"])) for s in X], dtype=float)
+            v = np.array([abs(float(getattr(s, "machine_simulated", s.machine)["input_shaft_hz"])) for s in X], dtype=float)
         else:
             raise InputError(f"OperatingConditionSplit column={self.column!r}: give the values as groups=, "
                              "or X as a DataFrame with that column")

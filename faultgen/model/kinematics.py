@@ -6,9 +6,9 @@ angle (Harris & Kotzalas; docs/model.md §2), waviness lines from the classical
 waviness table (Wardle 1988, Yhland 1992; docs/model.md §5).
 
 :func:`machine_frequencies` depends on the machine and the operating speed,
-never on the fault; :func:`reported_machine_frequencies` gives them at the speed a
-user reads for the run (``operating.speed_reading_error_fraction``): what feature
-extraction reads.
+never on the fault; :func:`machine_metadata` gives them at the speed a user reads for
+the run (``operating.speed_reading_error_fraction``: what feature extraction reads) and
+at the speed simulated.
 :func:`fault_lines` gives the lines the *active* fault is expected to excite,
 for plots and reports only.
 """
@@ -21,7 +21,7 @@ from ..recipe import Recipe, shaft_speed_ratios
 from . import bearing as brg
 from .waviness import waviness_lines_hz
 
-__all__ = ["machine_frequencies", "reported_machine_frequencies", "fault_lines", "bearing_geometry", "shaft_speeds_hz"]
+__all__ = ["machine_frequencies", "machine_metadata", "fault_lines", "bearing_geometry", "shaft_speeds_hz"]
 
 
 def bearing_geometry(recipe: Recipe, name: str) -> brg.BearingGeometry:
@@ -96,32 +96,25 @@ def machine_frequencies(recipe: Recipe, input_speed_hz: float | None = None) -> 
     }
 
 
-def reported_machine_frequencies(recipe: Recipe, simulated: dict | None = None) -> dict:
-    """:func:`machine_frequencies` at the speed a user reads for the run, not the one simulated.
+def machine_metadata(recipe: Recipe) -> dict:
+    """The kinematics of a simulated run's metadata: ``machine`` at the speed a user reads for
+    the run, ``machine_simulated`` at the speed simulated (:func:`machine_frequencies`, Hz).
 
     A real record's speed comes from a tachometer, a nameplate or a value noted by hand
     (CWRU: "noted by hand", 1797-1720 rpm per motor load [1]_), so the kinematics a
     diagnosis searches its lines at are off by a fraction of a percent; a line search
     trained only on exact speeds never meets a line off its nominal place by that
     fraction. The speed read is ``operating.input_speed_hz x (1 + e)``,
-    ``e = operating.speed_reading_error_fraction`` (default 0: exact); sampling ``e``
-    in +-0.5 % is the domain randomisation of [2]_. Only the frequencies given to the
-    features change; the dynamics run at ``input_speed_hz``.
-
-    Parameters
-    ----------
-    recipe : Recipe
-    simulated : dict, optional
-        :func:`machine_frequencies` of ``recipe`` (at the simulated speed) if already
-        computed: returned as it is when ``e = 0``.
+    ``e = operating.speed_reading_error_fraction`` (default 0: exact, and then both are one
+    dict); sampling ``e`` in +-0.5 % is the domain randomisation of [2]_. Only the
+    frequencies given to the features change; the dynamics run at ``input_speed_hz``.
 
     Returns
     -------
     dict
-        :func:`machine_frequencies` at the read speed, Hz. ``Signals.metadata["machine"]``
-        of a simulated run (what its features read, as a real record's speed is what its
-        user knows); ``metadata["machine_simulated"]`` keeps the simulated speed's (the
-        theory a plot of the simulated spectrum marks).
+        ``{"machine": ..., "machine_simulated": ...}``: ``Signals.metadata["machine"]`` is what
+        the features read (as a real record's speed is what its user knows),
+        ``["machine_simulated"]`` the theory a plot of the simulated spectrum marks.
 
     References
     ----------
@@ -132,10 +125,10 @@ def reported_machine_frequencies(recipe: Recipe, simulated: dict | None = None) 
        "Randomise what the rig leaves open", speed error +-0.5 % (an engineering estimate,
        tag [E]).
     """
+    simulated = machine_frequencies(recipe)
     e = float(recipe["operating.speed_reading_error_fraction"])
-    if e == 0.0:
-        return machine_frequencies(recipe) if simulated is None else simulated
-    return machine_frequencies(recipe, recipe["operating.input_speed_hz"] * (1.0 + e))
+    read = simulated if e == 0.0 else machine_frequencies(recipe, recipe["operating.input_speed_hz"] * (1.0 + e))
+    return {"machine": read, "machine_simulated": simulated}
 
 
 def fault_lines(recipe: Recipe) -> dict:

@@ -323,20 +323,9 @@ class System:
     def linearised_stiffness(self) -> np.ndarray:
         """K̄0 = K_shafts + K_housings + Σ k̄ G + Σ Tᵀ K_b0 T, the stiffness of the modal problem."""
         k = self.linear_stiffness()
-        for site, kb in zip(self.bearings, self.static.bearing_stiffness_n_m):
-            _scatter_block(k, site, kb)
+        coupling = _bearing_coupling(self)
+        k[np.ix_(coupling.dofs, coupling.dofs)] += _coupled_stiffness(coupling, self.static.bearing_stiffness_n_m)
         return k
-
-
-def _scatter_block(k: np.ndarray, site: BearingSite, kb: np.ndarray) -> None:
-    """k += Tᵀ kb T for the bearing's relative coordinates (inner ring − housing)."""
-    idx = np.asarray(site.dofs)
-    k[np.ix_(idx, idx)] += kb
-    if site.housing_dofs:
-        h = np.asarray(site.housing_dofs)
-        k[np.ix_(idx, h)] -= kb[:, :3]
-        k[np.ix_(h, idx)] -= kb[:3, :]
-        k[np.ix_(h, h)] += kb[:3, :3]
 
 
 # --------------------------------------------------------------------------- assembly
@@ -695,12 +684,16 @@ class _Coupling(NamedTuple):
 
 
 def _bearing_coupling(system: System) -> _Coupling:
-    """The :class:`_Coupling` of the bearings of ``system``.
+    """The :class:`_Coupling` of the bearings of ``system``, computed once and kept in its cache.
 
-    A bearing's blocks in K (inner-inner, inner-housing, housing-inner, housing-housing, as in
-    :func:`_scatter_block`) are disjoint, so one indexed addition per bearing gives each entry the
-    same sums: adding −K_b is subtracting K_b, bit for bit.
+    A bearing acts on the relative coordinates inner ring − housing, y = T q: its blocks in
+    Tᵀ K_b T (inner-inner +K_b, inner-housing and housing-inner −K_b[:, :3] and −K_b[:3, :],
+    housing-housing +K_b[:3, :3]) are disjoint, so one indexed addition per bearing gives each
+    entry the same sums: adding −K_b is subtracting K_b, bit for bit.
     """
+    key = ("bearing coupling",)
+    if key in system._cache:
+        return system._cache[key]
     dofs = np.unique(np.array([d for site in system.bearings for d in site.dofs + site.housing_dofs], dtype=int))
     where = {int(d): i for i, d in enumerate(dofs)}
     parts = {key: [] for key in _Coupling._fields[1:]}
@@ -722,19 +715,27 @@ def _bearing_coupling(system: System) -> _Coupling:
         parts["stiffness_at"].append(np.array(at, dtype=int))
         parts["stiffness_of"].append(np.array(of, dtype=int))
         parts["stiffness_sign"].append(np.array(sign))
-    return _Coupling(dofs=dofs, **{key: tuple(v) for key, v in parts.items()})
+    system._cache[key] = _Coupling(dofs=dofs, **{name: tuple(v) for name, v in parts.items()})
+    return system._cache[key]
+
+
+def _coupled_stiffness(coupling: _Coupling, stiff) -> np.ndarray:
+    """The bearings' stiffness Σ Tᵀ K_b T on the coupled DOFs ``coupling.dofs``, (d, d) N/m, of
+    their tangent stiffnesses ``stiff`` (nb, 5, 5)."""
+    d = len(coupling.dofs)
+    k = np.zeros(d * d)
+    for i, kb in enumerate(stiff):
+        k[coupling.stiffness_at[i]] += kb.reshape(-1)[coupling.stiffness_of[i]] * coupling.stiffness_sign[i]
+    return k.reshape(d, d)
 
 
 def _scatter(system: System, coupling: _Coupling, forces, stiff):
-    """The bearings' forces on the global DOFs, (n,) N, and their stiffness Σ Tᵀ K_b T on the
-    coupled DOFs ``coupling.dofs``, (d, d) N/m (zero on every other DOF)."""
+    """The bearings' forces on the global DOFs, (n,) N, and their stiffness on the coupled DOFs
+    (:func:`_coupled_stiffness`; zero on every other DOF)."""
     f = np.zeros(system.n_dofs)
-    d = len(coupling.dofs)
-    k = np.zeros(d * d)
-    for i, (fb, kb) in enumerate(zip(forces, stiff)):
+    for i, fb in enumerate(forces):
         f[coupling.force_at[i]] += fb[coupling.force_of[i]] * coupling.force_sign[i]
-        k[coupling.stiffness_at[i]] += kb.reshape(-1)[coupling.stiffness_of[i]] * coupling.stiffness_sign[i]
-    return f, k.reshape(d, d)
+    return f, _coupled_stiffness(coupling, stiff)
 
 
 class _FreeTangent(NamedTuple):

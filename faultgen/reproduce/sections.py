@@ -21,6 +21,7 @@ import numpy as np
 from .. import plots
 from ..features.spectra import AmplitudeSpectrum, amplitude_spectrum
 from ..plots import MarkedLine, merge_lines
+from ..signals import simulated_machine
 from .statements import Statement, check_line
 
 __all__ = ["Section", "Context", "SECTIONS", "PAPER_TABLE2_HZ", "PAPER_FIG5_CAGE_HZ", "MESH_ENERGY_THRESHOLD",
@@ -100,8 +101,7 @@ class Context:
         return self._spectra[k]
 
     def machine(self, key: str) -> dict:
-        meta = self.results[key].metadata
-        return meta.get("machine_simulated") or meta["machine"]
+        return simulated_machine(self.results[key].metadata)
 
     def fault_lines(self, key: str) -> dict:
         return self.results[key].metadata["fault_lines"]

@@ -286,6 +286,17 @@ def test_hertz_constant_is_cached_per_geometry_and_material():
     assert sysmod._hertz_constant(geometry, 2.0e11, 0.3) == brg.hertz_constant(geometry, 2.0e11, 0.3)
 
 
+def _dense_scatter(k, site, kb):
+    """k += Tᵀ kb T on all n DOFs, block by block, for the relative coordinates inner ring − housing."""
+    idx = np.asarray(site.dofs)
+    k[np.ix_(idx, idx)] += kb
+    if site.housing_dofs:
+        h = np.asarray(site.housing_dofs)
+        k[np.ix_(idx, h)] -= kb[:, :3]
+        k[np.ix_(h, idx)] -= kb[:3, :]
+        k[np.ix_(h, h)] += kb[:3, :3]
+
+
 def _dense_tangent(system, k_lin, free, forces, stiff):
     """The static solve's force vector and free tangent as first written: the bearing stiffness
     scattered on all n DOFs, added to K_lin, then the free rows and columns taken."""
@@ -295,7 +306,7 @@ def _dense_tangent(system, k_lin, free, forces, stiff):
         f[np.asarray(site.dofs)] += fb
         for c, d in enumerate(site.housing_dofs):
             f[d] -= fb[c]
-        sysmod._scatter_block(k, site, kb)
+        _dense_scatter(k, site, kb)
     return f, (k_lin + k)[np.ix_(free, free)]
 
 
@@ -334,3 +345,14 @@ def test_mode_descriptions_with_the_groups_given_are_the_same(paper):
     for i in (0, 1, 5, 20):
         phi, f = modes.shapes[:, i], modes.frequencies_hz[i]
         assert sysmod.describe_mode(paper, phi, f, groups) == sysmod.describe_mode(paper, phi, f)
+
+
+@pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
+def test_linearised_stiffness_is_the_dense_scatter_bit_for_bit(recipe):
+    """K̄0 of the modal problem: the bearings' static stiffness scattered on the coupled DOFs gives the
+    bits of the block-by-block Tᵀ K_b T on all DOFs."""
+    system = build_system(load_recipe(recipe))
+    k = system.linear_stiffness()
+    for site, kb in zip(system.bearings, system.static.bearing_stiffness_n_m):
+        _dense_scatter(k, site, kb)
+    assert system.linearised_stiffness().tobytes() == k.tobytes()
