@@ -311,24 +311,63 @@ def _dense_tangent(system, k_lin, free, forces, stiff):
 
 
 @pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
-def test_scatter_on_the_coupled_dofs_gives_the_dense_tangent_bit_for_bit(recipe):
-    """The bearings' force and stiffness scattered on their coupled DOFs only, then added to the
-    free K_lin, give the bits of the dense form, signed zeros included."""
+def test_scatter_on_the_coupled_dofs_gives_the_dense_force_bit_for_bit(recipe):
+    """The bearings' force scattered on their coupled DOFs gives the bits of the dense form."""
     system = assemble(load_recipe(recipe))
     rng = np.random.default_rng(3)
     k_lin = system.linear_stiffness()
-    k_lin[0, 0] = -0.0  # a signed zero where no bearing acts
     free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
     coupling = sysmod._bearing_coupling(system)
-    parts = sysmod._free_tangent_parts(k_lin, free, coupling)
     for scale in (1e-6, 1e-5):
         q = scale * rng.standard_normal(system.n_dofs)
         forces, stiff = sysmod.bearing_forces(system, q)
-        stiff[0, 0, 1] = stiff[0, 1, 0] = -0.0
-        f, kb = sysmod._scatter(system, coupling, forces, stiff)
-        f_ref, k_ref = _dense_tangent(system, k_lin, free, forces, stiff)
+        f, _ = sysmod._scatter(system, coupling, forces, stiff)
+        f_ref, _ = _dense_tangent(system, k_lin, free, forces, stiff)
         assert f.tobytes() == f_ref.tobytes()
-        assert sysmod._free_tangent(parts, kb).tobytes() == k_ref.tobytes()
+
+
+@pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
+def test_condensed_static_problem_is_the_full_one(recipe):
+    """Static condensation onto the bearings' DOFs (Guyan 1965) is exact for statics: at any
+    state of the coupled DOFs, with the others from ``expand``, the full free residual (dense
+    tangent, the bearings scattered on all DOFs) is zero off the coupled DOFs and equals the
+    condensed residual on them; and the condensed tangent S + K_b is the Schur complement of
+    the full free tangent, computed here by a dense solve."""
+    system = assemble(load_recipe(recipe))
+    rng = np.random.default_rng(5)
+    k_lin = system.linear_stiffness()
+    free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
+    coupling = sysmod._bearing_coupling(system)
+    cond = sysmod._condensation(k_lin, system.load, free, coupling)
+    c = np.searchsorted(free, cond.dofs)
+    i = np.setdiff1d(np.arange(len(free)), c)
+    assert len(cond.dofs) == len(coupling.dofs) < len(free)
+    for lam, scale in ((0.3, 1e-6), (1.0, 1e-5)):
+        u = scale * rng.standard_normal(len(cond.dofs))
+        q = lam * cond.q_load + cond.expand @ u
+        assert np.array_equal(q[cond.dofs], u) and np.all(q[list(system.pinned_dofs)] == 0.0)
+        forces, stiff = sysmod.bearing_forces(system, q)
+        f_ref, k_ref = _dense_tangent(system, k_lin, free, forces, stiff)
+        r_full = (k_lin @ q - lam * system.load - f_ref)[free]
+        f, kb = sysmod._scatter(system, coupling, forces, stiff)
+        r_cond = cond.stiffness @ u - lam * cond.load - f[cond.dofs]
+        size = np.abs(k_lin).max() * np.abs(q).max()
+        assert np.abs(r_full[i]).max() <= 1e-9 * size
+        np.testing.assert_allclose(r_cond, r_full[c], rtol=0, atol=1e-9 * size)
+        schur = k_ref[np.ix_(c, c)] - k_ref[np.ix_(c, i)] @ np.linalg.solve(k_ref[np.ix_(i, i)], k_ref[np.ix_(i, c)])
+        np.testing.assert_allclose(cond.stiffness + kb[cond.of], schur, rtol=0, atol=1e-9 * np.abs(schur).max())
+
+
+def test_a_shaft_no_bearing_holds_is_refused_in_one_line():
+    """A DOF no bearing acts on with no stiffness of its own: the condensation's K_ii is singular."""
+    system = assemble(load_recipe(UNITY))
+    k_lin = system.linear_stiffness()
+    coupling = sysmod._bearing_coupling(system)
+    free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
+    inner = np.setdiff1d(free, coupling.dofs)[0]
+    k_lin[inner, :] = k_lin[:, inner] = 0.0
+    with pytest.raises(SimulationError, match="no bearing holds"):
+        sysmod._condensation(k_lin, system.load, free, coupling)
 
 
 def test_bearing_forces_at_cage_angle_zero_use_the_kept_ball_angles():
