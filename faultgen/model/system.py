@@ -739,51 +739,63 @@ def _scatter(system: System, coupling: _Coupling, forces, stiff):
 
 
 class _Condensation(NamedTuple):
-    """The static problem condensed onto the bearings' free coupled DOFs (:func:`_condensation`)."""
+    """The static solve's tangent on the free DOFs, split into the DOFs the bearings act on (c)
+    and the others (i), whose block K_ii does not change between Newton iterations
+    (:func:`_condensation`, :func:`_condensed_step`)."""
 
-    dofs: np.ndarray        #: (c,) the free coupled global DOFs: the condensed coordinates u, ascending
-    of: tuple               #: np.ix_ of ``dofs`` among ``coupling.dofs`` (the bearings' stiffness there)
-    stiffness: np.ndarray   #: S = K_cc − K_ci K_ii⁻¹ K_ic, (c, c), N/m
-    load: np.ndarray        #: F_c − K_ci K_ii⁻¹ F_i, (c,), N
-    expand: np.ndarray      #: (n, c): q = λ ``q_load`` + ``expand`` u, 1 on ``dofs``, −K_ii⁻¹ K_ic on the rest
-    q_load: np.ndarray      #: (n,), m and rad: K_ii⁻¹ F_i on the internal DOFs, 0 elsewhere
+    c: np.ndarray           #: (c,) positions of the free coupled DOFs among the free DOFs
+    i: np.ndarray           #: (i,) positions of the other free DOFs
+    of: tuple               #: np.ix_ of the free coupled DOFs among ``coupling.dofs``
+    k_cc: np.ndarray        #: K_lin on c, N/m
+    k_ci: np.ndarray        #: K_lin between c and i, N/m
+    k_ic: np.ndarray        #: K_lin between i and c, N/m
+    k_ii: np.ndarray        #: K_lin on i, N/m
+    internal: dict          #: damping factor μ -> (Cholesky factor of K_ii + μ |diag K_ii|, its inverse times K_ic)
 
 
-def _condensation(k_lin: np.ndarray, load: np.ndarray, free: np.ndarray, coupling: _Coupling) -> _Condensation:
-    """Static condensation of (K_lin q − λ F)[free] onto the free DOFs the bearings act on.
-
-    The bearing forces act on the coupled DOFs c only; on every other free DOF i the
-    static equations are linear, K_ii q_i + K_ic q_c = λ F_i, so q_i = K_ii⁻¹ (λ F_i − K_ic q_c)
-    exactly and the nonlinear problem is S q_c − λ F'_c − f_b(q_c) = 0 on c alone, with
-    S and F'_c of :class:`_Condensation` (static condensation: R. J. Guyan, "Reduction of
-    stiffness and mass matrices", AIAA Journal 3(2), 1965, p. 380 — exact for statics, where
-    it drops no inertia). One Cholesky factorisation of K_ii replaces one (n, n) solve per
-    Newton iteration by a (c, c) one (c = 16 on the CWRU rig, n = 126).
-
-    Raises
-    ------
-    SimulationError
-        If K_ii is not positive definite: a part of the machine that no bearing holds
-        (a shaft without a bearing, a train whose torsion is not pinned).
-    """
+def _condensation(k_lin: np.ndarray, free: np.ndarray, coupling: _Coupling) -> _Condensation:
+    """The :class:`_Condensation` of ``k_lin`` (n, n) on the free DOFs ``free`` (ascending)."""
     keep = np.flatnonzero(np.isin(coupling.dofs, free))
-    c = coupling.dofs[keep]
-    i = np.setdiff1d(free, c)
-    n = k_lin.shape[0]
-    try:
-        factor = scipy.linalg.cho_factor(k_lin[np.ix_(i, i)])
-    except np.linalg.LinAlgError:
-        raise SimulationError("static equilibrium: the stiffness of the DOFs no bearing acts on is not positive "
-                              "definite (a part of the machine that no bearing holds)") from None
-    x = scipy.linalg.cho_solve(factor, np.column_stack([k_lin[np.ix_(i, c)], load[i]]))
-    expand = np.zeros((n, len(c)))
-    expand[c, np.arange(len(c))] = 1.0
-    expand[i] = -x[:, :-1]
-    q_load = np.zeros(n)
-    q_load[i] = x[:, -1]
-    k_ci = k_lin[np.ix_(c, i)]
-    return _Condensation(dofs=c, of=np.ix_(keep, keep), stiffness=k_lin[np.ix_(c, c)] - k_ci @ x[:, :-1],
-                         load=load[c] - k_ci @ x[:, -1], expand=expand, q_load=q_load)
+    c = np.searchsorted(free, coupling.dofs[keep])
+    i = np.setdiff1d(np.arange(len(free)), c)
+    k = k_lin[np.ix_(free, free)]
+    return _Condensation(c=c, i=i, of=np.ix_(keep, keep), k_cc=k[np.ix_(c, c)], k_ci=k[np.ix_(c, i)],
+                         k_ic=k[np.ix_(i, c)], k_ii=k[np.ix_(i, i)], internal={})
+
+
+def _internal_factor(cond: _Condensation, mu: float):
+    """(Cholesky factor of A_ii = K_ii + μ |diag K_ii|, A_ii⁻¹ K_ic), computed once per μ."""
+    hit = cond.internal.get(mu)
+    if hit is None:
+        a_ii = cond.k_ii + np.diag(mu * np.abs(np.diag(cond.k_ii)))
+        try:
+            factor = scipy.linalg.cho_factor(a_ii, check_finite=False)
+        except np.linalg.LinAlgError:
+            raise SimulationError("static equilibrium: the stiffness of the DOFs no bearing acts on is not "
+                                  "positive definite (a part of the machine that no bearing holds)") from None
+        hit = cond.internal[mu] = (factor, scipy.linalg.cho_solve(factor, cond.k_ic, check_finite=False))
+    return hit
+
+
+def _condensed_step(cond: _Condensation, kb: np.ndarray, mu: float, reg: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The damped Newton step −(K_t + μ |diag K_t|)⁻¹ r on the free DOFs, K_t = K_lin + K_b, by
+    block elimination of the DOFs no bearing acts on (static condensation; R. J. Guyan,
+    "Reduction of stiffness and mass matrices", AIAA Journal 3(2), 1965, p. 380; exact, as
+    the bearings' stiffness ``kb`` (on ``coupling.dofs``) has no entry there): with
+    A = K_t + μ |diag K_t|, the coupled part solves (A_cc − K_ci A_ii⁻¹ K_ic) d_c =
+    −(r_c − K_ci A_ii⁻¹ r_i), then d_i = −A_ii⁻¹ (r_i + K_ic d_c). A_ii does not change
+    between iterations: one factorisation per μ replaces an (n, n) solve per step by a
+    (c, c) one. The regularising stiffness ``reg`` (on c) is added where the condensed
+    matrix is singular or ill-conditioned (:func:`_damped_step`)."""
+    factor, x = _internal_factor(cond, mu)
+    a_cc = cond.k_cc + kb[cond.of]
+    a_cc = a_cc + np.diag(mu * np.abs(np.diag(a_cc)))
+    y = scipy.linalg.cho_solve(factor, r[cond.i], check_finite=False)
+    d_c = _damped_step(a_cc - cond.k_ci @ x, reg, r[cond.c] - cond.k_ci @ y)
+    d = np.empty(len(r))
+    d[cond.c] = d_c
+    d[cond.i] = -(y + x @ d_c)
+    return d
 
 
 # --------------------------------------------------------------------------- static equilibrium
@@ -805,22 +817,25 @@ MAX_DAMPING_STEPS = 14
 MAX_LOAD_CUTS = 6
 #: Newton iterations of a cut increment (an uncut one has ``max_iterations``).
 CUT_ITERATIONS = 100
+#: Newton steps in a row that leave the static solve's state where it was (below its tolerance,
+#: the residual not lowered) before the load increment counts as failed and is cut: such a state
+#: repeats itself (on recipes/cwru_train.toml 7 of 48 draws spent 300 + 4 x 100 such iterations)
+STALL_ITERATIONS = 5
 
 
 
-def _damped_step(k, damping, reg, r):
-    """−(K + diag(damping))⁻¹ r; the regularising stiffness ``reg`` is added where K itself is
+def _damped_step(a, reg, r):
+    """−A⁻¹ r; the regularising stiffness ``reg`` is added to A's diagonal where A itself is
     singular or ill-conditioned (no ball loaded yet)."""
-    a = k + np.diag(damping)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
-            step = -scipy.linalg.solve(a, r, assume_a="sym")
+            step = -scipy.linalg.solve(a, r, assume_a="sym", check_finite=False)
         if np.all(np.isfinite(step)):
             return step
     except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
         pass
-    return -scipy.linalg.solve(a + np.diag(reg), r, assume_a="sym")
+    return -scipy.linalg.solve(a + np.diag(reg), r, assume_a="sym", check_finite=False)
 
 
 def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float = 1e-10,
@@ -845,11 +860,14 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
     (``recipes/cwru_train.toml``: 7 % of its scenarios, those with the wave washer's
     preload below ~47 N).
 
-    Newton runs on the free DOFs the bearings act on only (:func:`_condensation`, exact
-    static condensation; 16 of the CWRU rig's 126 DOFs): the others are linear and follow
-    from them. It finds the equilibrium of the full-DOF Newton iteration it replaced to
-    ~1e-11 relative (displacements, bearing forces and stiffnesses on 76 machines of the
-    rig, quick and paper recipes) in a third of its time on ``recipes/cwru_train.toml``.
+    Each Newton step is solved by block elimination of the DOFs no bearing acts on
+    (:func:`_condensed_step`, exact static condensation: one factorisation of their block
+    per damping value, then a 16 x 16 solve per step on the CWRU rig's 126 DOFs). An
+    iteration that stalls (:data:`STALL_ITERATIONS` steps in a row below the tolerance
+    without lowering |r|) fails its increment at once, which is then cut as above. Against
+    the dense (n, n) solve of every step and no stall test (before 2026-12-15), the
+    equilibrium moved by <= 1.3e-11 relative on 1,000 draws of ``cwru_train`` and
+    ``mfpt_train`` (none failed either way), and the static solve took a third of the time.
 
     Raises
     ------
@@ -861,35 +879,30 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
     free = np.ones(n, bool)
     free[list(system.pinned_dofs)] = False
     free = np.flatnonzero(free)
-    coupling = _bearing_coupling(system)
-    cond = _condensation(k_lin, system.load, free, coupling)
     reg = np.zeros(n)
     for site in system.bearings:
         reg[list(site.dofs)] = REGULARISING_STIFFNESS_N_M
-    reg = reg[cond.dofs]
+    coupling = _bearing_coupling(system)
+    cond = _condensation(k_lin, free, coupling)
+    reg = reg[free][cond.c]
     scale_f = max(np.abs(system.load).max(), 1.0)
-    u = np.zeros(len(cond.dofs))   # q on the condensed DOFs; the rest follow: λ q_load + expand u
+    q = np.zeros(n)
     total = 0
 
-    def residual(uv, lam):
-        """The residual on the condensed DOFs (the whole free residual: 0 elsewhere) and K_b."""
-        qv = np.zeros(n)
-        qv[cond.dofs] = uv
+    def residual(qv, lam):
         fb, kb = bearing_forces(system, qv)
         f, k = _scatter(system, coupling, fb, kb)
-        return cond.stiffness @ uv - lam * cond.load - f[cond.dofs], k
+        return k_lin @ qv - lam * system.load - f, k
 
-    def newton(u, lam, step, iterations):
-        """Newton with line search from ``u`` to the equilibrium under ``lam`` x the load."""
+    def newton(q, lam, step, iterations):
+        """Newton with line search from ``q`` to the equilibrium under ``lam`` x the load."""
         nonlocal total
-        r, kb = residual(u, lam)
+        r, kb = residual(q, lam)
         mu = 0.0  # Marquardt damping of the tangent: 0 = plain Newton
-        watchdog, used_watchdog = None, False
+        watchdog, used_watchdog, stalled = None, False, 0
         for it in range(iterations):
             total += 1
-            k_t = cond.stiffness + kb[cond.of]
-            scale = np.abs(np.diag(k_t))
-            norm0 = np.linalg.norm(r)
+            norm0 = np.linalg.norm(r[free])
             # a descent on |r|: the Newton step with a short backtracking line search; where no
             # step of it lowers |r| (a direction of almost no stiffness, such as a shaft sideways in
             # its bearings' clearance, sends it far outside the contact's range), the tangent is
@@ -897,12 +910,13 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
             # 2nd ed., 2006, §10.3) until a step lowers |r|. A step that raises |r| is never
             # accepted: where no damping helps, the solve fails with the residual.
             for attempt in range(MAX_DAMPING_STEPS + 1):
-                du = _damped_step(k_t, mu * scale, reg, r)
+                dq = np.zeros(n)
+                dq[free] = _condensed_step(cond, kb, mu, reg, r[free])
                 accepted = False
                 for alpha in (1.0, 0.5, 0.25):
-                    u_try = u + alpha * du
-                    r_try, kb_try = residual(u_try, lam)
-                    norm_try = np.linalg.norm(r_try)
+                    q_try = q + alpha * dq
+                    r_try, kb_try = residual(q_try, lam)
+                    norm_try = np.linalg.norm(r_try[free])
                     # Armijo decrease; or, for the full step, no increase at all: a shaft that floats
                     # in unloaded bearings moves without changing |r| until a ball touches
                     if norm_try <= (1 - 1e-4 * alpha) * norm0 or (alpha == 1.0 and norm_try <= norm0):
@@ -912,7 +926,7 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
                     mu = 0.0 if mu <= MIN_DAMPING else mu / 10.0
                     break
                 if norm0 <= 1e-6 * scale_f:  # in equilibrium to the tolerance: round-off is left
-                    u_try, r_try, kb_try, alpha = u, r, kb, 0.0
+                    q_try, r_try, kb_try, alpha = q, r, kb, 0.0
                     accepted = True
                     break
                 mu = MIN_DAMPING if mu == 0.0 else 10.0 * mu
@@ -928,41 +942,45 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
                     f"fall below {watchdog[1]:.4g} N within {WATCHDOG_ITERATIONS} Newton iterations of a step "
                     "that did not reduce it")
             if not accepted and watchdog is None and not used_watchdog:
-                du = _damped_step(k_t, 0.0 * scale, reg, r)
-                u_try, alpha = u + du, 1.0
-                r_try, kb_try = residual(u_try, lam)
+                dq = np.zeros(n)
+                dq[free] = _condensed_step(cond, kb, 0.0, reg, r[free])
+                q_try, alpha = q + dq, 1.0
+                r_try, kb_try = residual(q_try, lam)
                 watchdog, used_watchdog, accepted, mu = (it, norm0), True, True, 0.0
             if not accepted:
                 raise SimulationError(
                     f"static equilibrium: no step lowers the residual {norm0:.4g} N at load step {step}/{load_steps}, "
                     f"Newton iteration {it + 1}, even with the tangent damped {mu / 10:.0e} x its diagonal")
-            u, r, kb = u_try, r_try, kb_try
-            rn = np.linalg.norm(r)
-            # the step and the state on all DOFs, as the convergence test has always measured them
-            step_norm = np.linalg.norm(cond.expand @ (alpha * du))
-            q_norm = np.linalg.norm(lam * cond.q_load + cond.expand @ u)
-            if ((step_norm <= tolerance * max(q_norm, 1e-12) and rn <= 1e-6 * scale_f)
-                    or rn <= 1e-9 * scale_f):  # balanced to 1 ppb: a direction of ~zero stiffness may still creep
-                break
+            q, r, kb = q_try, r_try, kb_try
+            rn = np.linalg.norm(r[free])
+            small = np.linalg.norm(alpha * dq) <= tolerance * max(np.linalg.norm(q), 1e-12)
+            if (small and rn <= 1e-6 * scale_f) or rn <= 1e-9 * scale_f:
+                break  # (balanced to 1 ppb: a direction of ~zero stiffness may still creep)
+            # stalled: a step below the tolerance that did not lower |r| leaves the state where it was,
+            # and the same state gives the same steps again (damping of ~1e15 x the diagonal)
+            stalled = stalled + 1 if small and rn >= norm0 else 0
+            if stalled >= STALL_ITERATIONS:
+                raise SimulationError(
+                    f"static equilibrium: stalled at load step {step}/{load_steps}: {STALL_ITERATIONS} Newton steps "
+                    f"in a row moved q by less than {tolerance:g} x |q| without lowering the residual {rn:.3g} N")
         else:
             raise SimulationError(
                 f"static equilibrium did not converge at load step {step}/{load_steps} "
-                f"(residual {np.linalg.norm(r):.3g} N)")
-        return u
+                f"(residual {np.linalg.norm(r[free]):.3g} N)")
+        return q
 
-    def reach(u, lam_from, lam_to, step, cuts):
+    def reach(q, lam_from, lam_to, step, cuts):
         """The equilibrium under ``lam_to``, from that under ``lam_from`` (halved on failure)."""
         try:   # a cut increment gets fewer iterations: it is small, and a failure is cut again
-            return newton(u, lam_to, step, max_iterations if cuts == 0 else CUT_ITERATIONS)
+            return newton(q, lam_to, step, max_iterations if cuts == 0 else CUT_ITERATIONS)
         except SimulationError:
             if cuts >= MAX_LOAD_CUTS:
                 raise
         mid = 0.5 * (lam_from + lam_to)
-        return reach(reach(u, lam_from, mid, step, cuts + 1), mid, lam_to, step, cuts + 1)
+        return reach(reach(q, lam_from, mid, step, cuts + 1), mid, lam_to, step, cuts + 1)
 
     for step in range(1, load_steps + 1):
-        u = reach(u, (step - 1) / load_steps, step / load_steps, step, 0)
-    q = cond.q_load + cond.expand @ u
+        q = reach(q, (step - 1) / load_steps, step / load_steps, step, 0)
     forces, _ = bearing_forces(system, q, with_stiffness=False)
     nb = len(system.bearings)
     stiff = np.zeros((nb, 5, 5))

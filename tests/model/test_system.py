@@ -156,6 +156,9 @@ def test_loose_lightly_preloaded_bearing_finds_its_equilibrium_by_cutting_the_lo
     # the share the FE outer ring's axial support in its bore takes
     assert fb[0, 2] == pytest.approx(-fb[1, 2], rel=1e-6)
     assert 0.5 * 100.0 * scale < abs(fb[0, 2]) <= 100.0 * scale
+    # the first increment's Newton iteration stalls (steps of ~1e-20 m that leave |r| where it was):
+    # it is cut after STALL_ITERATIONS of them, not after all of its 300 iterations
+    assert static.iterations < 300
 
 
 def test_trapezoid_mesh_stiffness_from_the_recipe():
@@ -327,47 +330,42 @@ def test_scatter_on_the_coupled_dofs_gives_the_dense_force_bit_for_bit(recipe):
 
 
 @pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
-def test_condensed_static_problem_is_the_full_one(recipe):
-    """Static condensation onto the bearings' DOFs (Guyan 1965) is exact for statics: at any
-    state of the coupled DOFs, with the others from ``expand``, the full free residual (dense
-    tangent, the bearings scattered on all DOFs) is zero off the coupled DOFs and equals the
-    condensed residual on them; and the condensed tangent S + K_b is the Schur complement of
-    the full free tangent, computed here by a dense solve."""
+def test_condensed_newton_step_is_the_dense_damped_step(recipe):
+    """Block elimination of the DOFs no bearing acts on (static condensation, Guyan 1965) gives
+    the damped Newton step −(K_t + μ |diag K_t|)⁻¹ r of the dense free tangent (the bearings
+    scattered on all DOFs), for plain Newton and damped steps alike; and the regularising
+    stiffness enters where the tangent is singular (unloaded, unpreloaded bearings)."""
     system = assemble(load_recipe(recipe))
     rng = np.random.default_rng(5)
     k_lin = system.linear_stiffness()
     free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
     coupling = sysmod._bearing_coupling(system)
-    cond = sysmod._condensation(k_lin, system.load, free, coupling)
-    c = np.searchsorted(free, cond.dofs)
-    i = np.setdiff1d(np.arange(len(free)), c)
-    assert len(cond.dofs) == len(coupling.dofs) < len(free)
-    for lam, scale in ((0.3, 1e-6), (1.0, 1e-5)):
-        u = scale * rng.standard_normal(len(cond.dofs))
-        q = lam * cond.q_load + cond.expand @ u
-        assert np.array_equal(q[cond.dofs], u) and np.all(q[list(system.pinned_dofs)] == 0.0)
+    cond = sysmod._condensation(k_lin, free, coupling)
+    assert len(cond.c) == len(coupling.dofs) and len(cond.c) + len(cond.i) == len(free)
+    reg = np.zeros(len(cond.c))
+    for mu, scale in ((0.0, 1e-5), (1e-3, 1e-5), (1.0, 1e-6), (1e-3, 1e-5)):   # μ = 1e-3 again: its factor kept
+        q = scale * rng.standard_normal(system.n_dofs)
         forces, stiff = sysmod.bearing_forces(system, q)
-        f_ref, k_ref = _dense_tangent(system, k_lin, free, forces, stiff)
-        r_full = (k_lin @ q - lam * system.load - f_ref)[free]
-        f, kb = sysmod._scatter(system, coupling, forces, stiff)
-        r_cond = cond.stiffness @ u - lam * cond.load - f[cond.dofs]
-        size = np.abs(k_lin).max() * np.abs(q).max()
-        assert np.abs(r_full[i]).max() <= 1e-9 * size
-        np.testing.assert_allclose(r_cond, r_full[c], rtol=0, atol=1e-9 * size)
-        schur = k_ref[np.ix_(c, c)] - k_ref[np.ix_(c, i)] @ np.linalg.solve(k_ref[np.ix_(i, i)], k_ref[np.ix_(i, c)])
-        np.testing.assert_allclose(cond.stiffness + kb[cond.of], schur, rtol=0, atol=1e-9 * np.abs(schur).max())
+        _, k_ref = _dense_tangent(system, k_lin, free, forces, stiff)
+        _, kb = sysmod._scatter(system, coupling, forces, stiff)
+        r = rng.standard_normal(len(free))
+        a = k_ref + np.diag(mu * np.abs(np.diag(k_ref)))
+        step = sysmod._condensed_step(cond, kb, mu, reg, r)
+        np.testing.assert_allclose(a @ step, -r, rtol=0, atol=1e-8 * np.abs(r).max())
+    assert sorted(cond.internal) == [0.0, 1e-3, 1.0]
 
 
 def test_a_shaft_no_bearing_holds_is_refused_in_one_line():
-    """A DOF no bearing acts on with no stiffness of its own: the condensation's K_ii is singular."""
+    """A DOF no bearing acts on, with no stiffness of its own: K_ii is singular."""
     system = assemble(load_recipe(UNITY))
     k_lin = system.linear_stiffness()
     coupling = sysmod._bearing_coupling(system)
     free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
     inner = np.setdiff1d(free, coupling.dofs)[0]
     k_lin[inner, :] = k_lin[:, inner] = 0.0
+    cond = sysmod._condensation(k_lin, free, coupling)
     with pytest.raises(SimulationError, match="no bearing holds"):
-        sysmod._condensation(k_lin, system.load, free, coupling)
+        sysmod._internal_factor(cond, 0.0)
 
 
 def test_bearing_forces_at_cage_angle_zero_use_the_kept_ball_angles():
