@@ -97,16 +97,17 @@ MEASURED = {
                     "2_cores": {"sim_s_per_wall_s": 24.1, "outside_kernel_share": 0.501, "features_share": 0.156,
                                 "encode_share": 0.110, "start_idle_consolidate_share": 0.126}, "speedup": 1.85},
 }
-#: the rig's record (recipes/cwru_train.toml, 192 scenarios), 2026-12-15 12:08-12:13 UTC, load 1.2-1.6 (the
-#: bench's own): after the cheaper System build (b455a51) and, run just before it, the tree before (78665e1)
+#: the rig's record (recipes/cwru_train.toml, 192 scenarios), 2026-12-15 13:39-13:42 UTC, load 1.1-1.7 (the
+#: bench's own): after the condensed static solve (f8be604); "tree_before": the cheaper System build
+#: (b455a51), 12:08-12:13 UTC, load 1.2-1.6
 MEASURED_RIG = {
-    "when": "2026-12-15 12:08-12:13 UTC, load 1.2-1.6",
-    "now": {"one_core": {"sim_s_per_wall_s": 6.9, "outside_kernel_share": 0.710, "system_share": 0.325},
-            "2_cores": {"sim_s_per_wall_s": 12.8, "outside_kernel_share": 0.728, "system_share": 0.305},
-            "speedup": 1.85},
-    "tree_before": {"one_core": {"sim_s_per_wall_s": 5.7, "outside_kernel_share": 0.758, "system_share": 0.405},
-                    "2_cores": {"sim_s_per_wall_s": 11.2, "outside_kernel_share": 0.768, "system_share": 0.381},
-                    "speedup": 1.95},
+    "when": "2026-12-15 13:39-13:42 UTC, load 1.1-1.7",
+    "now": {"one_core": {"sim_s_per_wall_s": 8.1, "outside_kernel_share": 0.656, "system_share": 0.190},
+            "2_cores": {"sim_s_per_wall_s": 16.0, "outside_kernel_share": 0.665, "system_share": 0.157},
+            "speedup": 1.98},
+    "tree_before": {"one_core": {"sim_s_per_wall_s": 6.9, "outside_kernel_share": 0.710, "system_share": 0.325},
+                    "2_cores": {"sim_s_per_wall_s": 12.8, "outside_kernel_share": 0.728, "system_share": 0.305},
+                    "speedup": 1.85},
 }
 
 _DRIVER = r"""
