@@ -1013,25 +1013,36 @@ def _energy_groups(system: System):
     return groups
 
 
-def describe_mode(system: System, phi: np.ndarray, frequency_hz: float, groups=None) -> str:
-    """A short description from the kinetic-energy distribution of the mode shape.
+def describe_modes(system: System, shapes: np.ndarray, frequencies_hz) -> tuple:
+    """A short description of each mode from the kinetic-energy distribution of its shape.
 
-    ``groups``: :func:`_energy_groups` of ``system`` (computed when None; pass it for many modes).
+    ``shapes`` (n, m), ``frequencies_hz`` (m,): the energy shares of every mode in the
+    groups of :func:`_energy_groups` in one matrix product; a description names the group
+    with the largest share, and the second where it holds more than 20 %.
     """
-    if groups is None:
-        groups = _energy_groups(system)
-    e = phi * (system.mass @ phi)
-    e = e / e.sum()
-    share = np.array([e[mask].sum() for _, mask in groups])
-    order = np.argsort(share)[::-1]
-    if frequency_hz == 0.0:
-        torsion = sum(s for (label, _), s in zip(groups, share) if label.endswith("torsion"))
-        return "torsional rigid body" if torsion > 0.99 else f"rigid body ({groups[order[0]][0]})"
-    first = groups[order[0]][0]
-    text = f"{first} {100 * share[order[0]]:.0f}%"
-    if len(order) > 1 and share[order[1]] > 0.2:
-        text += f" + {groups[order[1]][0]} {100 * share[order[1]]:.0f}%"
-    return text
+    groups = _energy_groups(system)
+    shapes = np.asarray(shapes, float).reshape(system.n_dofs, -1)
+    e = shapes * (system.mass @ shapes)
+    e = e / e.sum(axis=0)
+    share = np.array([mask for _, mask in groups], float) @ e          # (groups, modes)
+    torsion = np.array([label.endswith("torsion") for label, _ in groups])
+    out = []
+    for j, f in enumerate(np.ravel(frequencies_hz)):
+        order = np.argsort(share[:, j])[::-1]
+        if f == 0.0:
+            out.append("torsional rigid body" if share[torsion, j].sum() > 0.99
+                       else f"rigid body ({groups[order[0]][0]})")
+            continue
+        text = f"{groups[order[0]][0]} {100 * share[order[0], j]:.0f}%"
+        if len(order) > 1 and share[order[1], j] > 0.2:
+            text += f" + {groups[order[1]][0]} {100 * share[order[1], j]:.0f}%"
+        out.append(text)
+    return tuple(out)
+
+
+def describe_mode(system: System, phi: np.ndarray, frequency_hz: float) -> str:
+    """:func:`describe_modes` of one mode shape ``phi`` (n,)."""
+    return describe_modes(system, phi, [frequency_hz])[0]
 
 
 def _mesh_energy(system: System, shapes: np.ndarray, lam: np.ndarray) -> np.ndarray:
@@ -1121,8 +1132,7 @@ def _natural_modes(system: System, count: int | None = None) -> Modes:
     lam = _checked_eigenvalues(lam, phi, k0, system.mass, "linearised system: mode")
     f = np.sqrt(lam) / (2 * np.pi)
     frac = _mesh_energy(system, phi, lam)
-    groups = _energy_groups(system)
-    desc = tuple(describe_mode(system, phi[:, i], f[i], groups) for i in range(phi.shape[1]))
+    desc = describe_modes(system, phi, f)
     modes = Modes(frequencies_hz=f, shapes=phi, mesh_energy_fraction=frac,
                   is_correction=np.zeros(len(f), bool), descriptions=desc)
     system._cache[key] = modes

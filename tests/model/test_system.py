@@ -376,12 +376,20 @@ def test_bearing_forces_at_cage_angle_zero_use_the_kept_ball_angles():
     assert all(a.tobytes() == b.tobytes() for a, b in zip(kept, given))
 
 
-def test_mode_descriptions_with_the_groups_given_are_the_same(paper):
+def test_mode_descriptions_name_the_groups_holding_the_kinetic_energy(paper):
+    """Each description names the DOF group with the largest share of the mode's kinetic energy
+    φ ⊙ Mφ (and its percentage), summed here DOF by DOF; the first mode is the train's
+    torsional rigid-body rotation (paper Table 2, mode 1)."""
     modes = natural_modes(paper)
     groups = sysmod._energy_groups(paper)
-    for i in (0, 1, 5, 20):
-        phi, f = modes.shapes[:, i], modes.frequencies_hz[i]
-        assert sysmod.describe_mode(paper, phi, f, groups) == sysmod.describe_mode(paper, phi, f)
+    assert modes.descriptions[0] == "torsional rigid body"
+    for i in (1, 5, 20, 40):
+        phi = modes.shapes[:, i]
+        energy = [sum(phi[d] * (paper.mass[d] @ phi) for d in np.flatnonzero(mask)) for _, mask in groups]
+        energy = np.array(energy) / sum(phi[d] * (paper.mass[d] @ phi) for d in range(paper.n_dofs))
+        top = int(np.argmax(energy))
+        assert modes.descriptions[i].startswith(f"{groups[top][0]} {100 * energy[top]:.0f}%")
+        assert sysmod.describe_mode(paper, phi, modes.frequencies_hz[i]) == modes.descriptions[i]
 
 
 @pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
