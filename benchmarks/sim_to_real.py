@@ -36,6 +36,12 @@ faultgen; one that ``faultgen generate --resume`` refuses (made from an older st
 recipe, its schema or the sampler) is moved to ``<name>.stale`` and generated afresh.
 ``--reuse`` takes a complete cached training set as it is, without asking ``faultgen
 generate``, and records its fingerprint in the results.
+
+``--seeds N [N ...]`` repeats steps 1-5 for each ``sampling.seed`` of the training recipes
+(another draw of the same randomised rigs, cached in ``CACHE/seed-N``) and prints the mean,
+min and max of the target scores over the draws: how much of a score is the draw of the
+training set rather than the simulation. The seeds are a protocol choice made before any
+draw is scored, and no draw is picked by its real score.
 """
 from __future__ import annotations
 
@@ -75,7 +81,10 @@ def faultgen(*args: str) -> str:
     return out.stdout
 
 
-def training_set(recipe: str, cache: Path, jobs: int, scenarios: int | None, reuse: bool = False) -> Path:
+def training_set(recipe: str, cache: Path, jobs: int, scenarios: int | None, reuse: bool = False,
+                 seed: int | None = None) -> Path:
+    """The rig's training set in ``cache``: generated (or resumed) from ``recipe``, with
+    ``sampling.seed = seed`` where given (another draw of the same randomised rig)."""
     out = cache / recipe
     if reuse and (out / "dataset.json").is_file():
         info = json.loads((out / "dataset.json").read_text())
@@ -84,6 +93,8 @@ def training_set(recipe: str, cache: Path, jobs: int, scenarios: int | None, reu
     args = ["generate", recipe, "--out", str(out), "--jobs", str(jobs), "--resume", "--quiet"]
     if scenarios:
         args += ["--set", f"sampling.scenarios={scenarios}"]
+    if seed is not None:
+        args += ["--set", f"sampling.seed={seed}"]
     try:
         faultgen(*args)
     except SystemExit as e:
@@ -235,26 +246,19 @@ def plot(results: dict, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
-def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--recordings", nargs="+", required=True, help="recordings tables (README, \"Real recordings\")")
-    ap.add_argument("--cache", default=str(ROOT / "data" / "sim2real"))
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--scenarios", type=int, default=None, help="override sampling.scenarios (quicker, worse)")
-    ap.add_argument("--json", default=None, help="also write the results here")
-    ap.add_argument("--reuse", action="store_true",
-                    help="use complete cached training sets as they are (no faultgen generate call)")
-    args = ap.parse_args(argv)
-    cache = Path(args.cache)
+def run(recordings: list[str], cache: Path, jobs: int, scenarios: int | None, reuse: bool,
+        seed: int | None = None) -> dict:
+    """Steps 1-5 of the protocol for one draw of the training sets (``seed``: their
+    ``sampling.seed``, None for the recipes' own); the results by recordings subset and model."""
     cache.mkdir(parents=True, exist_ok=True)
     results = {}
-    for rec in args.recordings:
+    for rec in recordings:
         truth = pd.read_parquet(rec, columns=["recording_id", "dataset", "fault_type", "fault_size_m"])
         rig = str(truth["dataset"].iloc[0])
         if rig not in RIGS:
             raise SystemExit(f"{rec}: dataset {rig!r}: allowed {', '.join(RIGS)}")
         recipe, channel = RIGS[rig]
-        data = training_set(recipe, cache, args.jobs, args.scenarios, args.reuse)
+        data = training_set(recipe, cache, jobs, scenarios, reuse, seed)
         results.setdefault("training sets", {})[data.name] = dataset_facts(data)
         trained = models(data, channel, cache)
         short = rig.split("_")[0]
@@ -277,6 +281,11 @@ def main(argv=None) -> dict:
         sev = severity(data, channel, cache, rec, truth, short)
         if sev is not None:
             results[f"{short} severity"] = sev
+    return results
+
+
+def print_results(results: dict, cache: Path) -> None:
+    """The table, the target lines and severity of one draw; its confusion-matrix figure in ``cache``."""
     print("\nSim-to-real (trained only on faultgen simulations; real recordings used only here, to score)")
     print(f"{'recordings':<22} {'model':<14} {'n':>3} {'accuracy':>9} {'macro-F1':>9} {'correct':>8}  recall")
     for key, by_model in results.items():
@@ -297,6 +306,67 @@ def main(argv=None) -> dict:
     figure = cache / "sim_to_real_confusion.png"
     plot(results, figure)
     print(f"confusion matrices: {figure}")
+
+
+#: what the seeds' summary reports: (results key, metric) of every target, and the healthy record
+SUMMARY_METRICS = [(key, metric) for key, (metric, _) in TARGETS.items()] + [("cwru healthy record", "accuracy")]
+
+
+def summarise_seeds(by_seed: dict) -> dict:
+    """Mean, min and max over the training draws of every :data:`SUMMARY_METRICS` entry and model.
+
+    ``by_seed``: seed -> the results of :func:`run`. Returns ``{"<key>: <metric>": {model: {"mean",
+    "min", "max", "values"}}}`` for the entries every draw has; the values in the seeds' order.
+    """
+    out = {}
+    for key, metric in SUMMARY_METRICS:
+        if not all(key in r for r in by_seed.values()):
+            continue
+        models_ = [m for m in next(iter(by_seed.values()))[key] if all(m in r[key] for r in by_seed.values())]
+        row = {}
+        for model in models_:
+            values = [float(r[key][model][metric]) for r in by_seed.values()]
+            row[model] = {"mean": float(np.mean(values)), "min": min(values), "max": max(values), "values": values}
+        out[f"{key}: {metric}"] = row
+    return out
+
+
+def print_summary(summary: dict, seeds: list) -> None:
+    print(f"\nOver {len(seeds)} draws of the training sets (sampling.seed {', '.join(map(str, seeds))}); "
+          "the envelope rule trains on nothing, so its values must not move")
+    print(f"{'target':<34} {'model':<14} {'mean':>7} {'min':>7} {'max':>7}  per seed")
+    for name, row in summary.items():
+        for model, v in row.items():
+            per = ", ".join(f"{x:.4f}" for x in v["values"])
+            print(f"{name:<34} {model:<14} {v['mean']:7.4f} {v['min']:7.4f} {v['max']:7.4f}  {per}")
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--recordings", nargs="+", required=True, help="recordings tables (README, \"Real recordings\")")
+    ap.add_argument("--cache", default=str(ROOT / "data" / "sim2real"))
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--scenarios", type=int, default=None, help="override sampling.scenarios (quicker, worse)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=None,
+                    help="repeat the protocol for these sampling.seed values of the training recipes (each "
+                         "draw cached in CACHE/seed-N) and print the spread of the scores over them")
+    ap.add_argument("--json", default=None, help="also write the results here")
+    ap.add_argument("--reuse", action="store_true",
+                    help="use complete cached training sets as they are (no faultgen generate call)")
+    args = ap.parse_args(argv)
+    cache = Path(args.cache)
+    if args.seeds is None:
+        results = run(args.recordings, cache, args.jobs, args.scenarios, args.reuse)
+        print_results(results, cache)
+    else:
+        by_seed = {}
+        for seed in args.seeds:
+            print(f"\n=== training draw sampling.seed = {seed}")
+            by_seed[seed] = run(args.recordings, cache / f"seed-{seed}", args.jobs, args.scenarios, args.reuse, seed)
+            print_results(by_seed[seed], cache / f"seed-{seed}")
+        summary = summarise_seeds(by_seed)
+        print_summary(summary, args.seeds)
+        results = {"seeds": {str(k): v for k, v in by_seed.items()}, "summary": summary}
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
     return results

@@ -15,3 +15,19 @@ def cwru_runs():
 
     recipe = load_recipe(RECIPES / "cwru.toml")
     return {t: simulate(recipe, {"fault.type": t, "fault.size_m": 5.334e-4}) for t in ("none", "inner", "outer", "ball")}
+
+
+@pytest.fixture(scope="session")
+def benchmark_module():
+    """``benchmark_module(name)``: ``benchmarks/<name>.py`` imported as a module (the benchmarks are
+    scripts, not a package)."""
+    import importlib.util
+
+    def load(name: str):
+        path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load

@@ -2,13 +2,11 @@
 
 Tiny scenario counts: this checks the paths and the bookkeeping, not the speed.
 """
-import importlib.util
 import math
 from pathlib import Path
 
 import pytest
 
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_generate.py"
 
 #: the parts of ``cores x wall time`` that run_generate splits it into: with the kernel they add up to 1
 PARTS = ("kernel_share", "simulate_rest_share", "system_share", "features_share", "encode_share",
@@ -16,11 +14,8 @@ PARTS = ("kernel_share", "simulate_rest_share", "system_share", "features_share"
 
 
 @pytest.fixture(scope="module")
-def bench():
-    spec = importlib.util.spec_from_file_location("bench_generate", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def bench(benchmark_module):
+    return benchmark_module("bench_generate")
 
 
 def _check_run(r, jobs, scenarios):
