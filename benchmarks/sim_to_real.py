@@ -354,6 +354,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--reuse", action="store_true",
                     help="use complete cached training sets as they are (no faultgen generate call)")
     args = ap.parse_args(argv)
+    if args.seeds is not None and len(set(args.seeds)) != len(args.seeds):
+        ap.error(f"--seeds {' '.join(map(str, args.seeds))}: each seed once (a repeated draw is the same draw)")
     cache = Path(args.cache)
     if args.seeds is None:
         results = run(args.recordings, cache, args.jobs, args.scenarios, args.reuse)

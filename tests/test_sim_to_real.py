@@ -44,3 +44,27 @@ def test_a_training_draw_is_generated_with_its_seed(s2r, tmp_path, monkeypatch):
     calls.clear()
     s2r.training_set("cwru_train", tmp_path, 2, None)
     assert "--set" not in calls[0]                      # the recipe's own seed
+
+
+def test_several_seeds_run_the_protocol_per_draw_in_its_own_cache(s2r, tmp_path, monkeypatch, capsys):
+    calls = []
+
+    def fake_run(recordings, cache, jobs, scenarios, reuse, seed=None):
+        calls.append((cache, seed))
+        return _draw(0.5 + seed / 100, 1.0, float(seed % 2))
+
+    monkeypatch.setattr(s2r, "run", fake_run)
+    monkeypatch.setattr(s2r, "print_results", lambda results, cache: None)
+    out = s2r.main(["--recordings", "x.parquet", "--cache", str(tmp_path), "--seeds", "3", "4",
+                    "--json", str(tmp_path / "r.json")])
+    assert calls == [(tmp_path / "seed-3", 3), (tmp_path / "seed-4", 4)]
+    assert set(out) == {"seeds", "summary"} and list(out["seeds"]) == ["3", "4"]
+    assert out["summary"]["cwru healthy record: accuracy"]["rf"]["values"] == [1.0, 0.0]
+    assert (tmp_path / "r.json").is_file()
+    assert "Over 2 draws" in capsys.readouterr().out
+
+
+def test_a_repeated_seed_is_refused(s2r, capsys):
+    with pytest.raises(SystemExit) as e:
+        s2r.main(["--recordings", "x.parquet", "--seeds", "14", "14"])
+    assert e.value.code == 2 and "each seed once" in capsys.readouterr().err

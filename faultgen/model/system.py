@@ -763,31 +763,46 @@ def _condensation(k_lin: np.ndarray, free: np.ndarray, coupling: _Coupling) -> _
                          k_ic=k[np.ix_(i, c)], k_ii=k[np.ix_(i, i)], internal={})
 
 
-def _internal_factor(cond: _Condensation, mu: float):
-    """(Cholesky factor of A_ii = K_ii + μ |diag K_ii|, A_ii⁻¹ K_ic), computed once per μ."""
-    hit = cond.internal.get(mu)
+def _damping(level: int | None) -> float:
+    """The static solve's Marquardt factor μ of a damping level: 0 for None (plain Newton), else
+    :data:`MIN_DAMPING` x 10**level (an exact value for each level, so that each has one factor)."""
+    return 0.0 if level is None else MIN_DAMPING * 10.0 ** level
+
+
+def _internal_factor(cond: _Condensation, level: int | None):
+    """(Cholesky factor of A_ii = K_ii + μ |diag K_ii|, A_ii⁻¹ K_ic) at μ = :func:`_damping` (``level``),
+    computed once per level."""
+    hit = cond.internal.get(level)
     if hit is None:
+        mu = _damping(level)
         a_ii = cond.k_ii + np.diag(mu * np.abs(np.diag(cond.k_ii)))
         try:
             factor = scipy.linalg.cho_factor(a_ii, check_finite=False)
         except np.linalg.LinAlgError:
             raise SimulationError("static equilibrium: the stiffness of the DOFs no bearing acts on is not "
                                   "positive definite (a part of the machine that no bearing holds)") from None
-        hit = cond.internal[mu] = (factor, scipy.linalg.cho_solve(factor, cond.k_ic, check_finite=False))
+        hit = cond.internal[level] = (factor, scipy.linalg.cho_solve(factor, cond.k_ic, check_finite=False))
     return hit
 
 
-def _condensed_step(cond: _Condensation, kb: np.ndarray, mu: float, reg: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """The damped Newton step −(K_t + μ |diag K_t|)⁻¹ r on the free DOFs, K_t = K_lin + K_b, by
+def _condensed_step(cond: _Condensation, kb: np.ndarray, level: int | None, reg: np.ndarray,
+                    r: np.ndarray) -> np.ndarray:
+    """The damped Newton step −(K_t + μ |diag K_t|)⁻¹ r on the free DOFs, K_t = K_lin + K_b,
+    μ = :func:`_damping` (``level``), by
     block elimination of the DOFs no bearing acts on (static condensation; R. J. Guyan,
     "Reduction of stiffness and mass matrices", AIAA Journal 3(2), 1965, p. 380; exact, as
     the bearings' stiffness ``kb`` (on ``coupling.dofs``) has no entry there): with
     A = K_t + μ |diag K_t|, the coupled part solves (A_cc − K_ci A_ii⁻¹ K_ic) d_c =
     −(r_c − K_ci A_ii⁻¹ r_i), then d_i = −A_ii⁻¹ (r_i + K_ic d_c). A_ii does not change
     between iterations: one factorisation per μ replaces an (n, n) solve per step by a
-    (c, c) one. The regularising stiffness ``reg`` (on c) is added where the condensed
-    matrix is singular or ill-conditioned (:func:`_damped_step`)."""
-    factor, x = _internal_factor(cond, mu)
+    (c, c) one. The regularising stiffness ``reg`` (on c, where the bearings' inner rings
+    are) is added where the condensed matrix is singular or ill-conditioned
+    (:func:`_damped_step`): the test the dense solve made on the whole free tangent, made
+    on its Schur complement, which is never worse conditioned for a positive definite
+    tangent, so a step the dense solve regularised may now be solved as it is (on 200 rig
+    draws both took the same branch in all 27,066 solves)."""
+    mu = _damping(level)
+    factor, x = _internal_factor(cond, level)
     a_cc = cond.k_cc + kb[cond.of]
     a_cc = a_cc + np.diag(mu * np.abs(np.diag(a_cc)))
     y = scipy.linalg.cho_solve(factor, r[cond.i], check_finite=False)
@@ -817,17 +832,21 @@ MAX_DAMPING_STEPS = 14
 MAX_LOAD_CUTS = 6
 #: Newton iterations of a cut increment (an uncut one has ``max_iterations``).
 CUT_ITERATIONS = 100
-#: Newton steps in a row that leave the static solve's state where it was (below its tolerance,
-#: the residual not lowered) before the load increment counts as failed and is cut: such a state
-#: repeats itself (on recipes/cwru_train.toml 7 of 48 draws spent 300 + 4 x 100 such iterations)
+#: Newton steps in a row that make no progress (below the static solve's tolerance, the residual
+#: lowered by less than STALL_DECREASE of it) before the load increment counts as failed and is
+#: cut (on recipes/cwru_train.toml 7 of 48 draws spent 300 + 4 x 100 such iterations before)
 STALL_ITERATIONS = 5
+#: the relative decrease of |r| below which a step below the tolerance counts as stalled: at that
+#: rate |r| would need ~1e12 steps to halve
+STALL_DECREASE = 1e-12
 
 
 
 def _damped_step(a, reg, r):
     """−A⁻¹ r; the regularising stiffness ``reg`` is added to A's diagonal where A itself is
     singular or ill-conditioned (no ball loaded yet)."""
-    try:
+    try:   # unchecked for NaN: a non-finite residual (after a watchdog step) gives a non-finite
+        # step, no step that lowers |r|, and the increment fails and is cut
         with warnings.catch_warnings():
             warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
             step = -scipy.linalg.solve(a, r, assume_a="sym", check_finite=False)
@@ -862,12 +881,13 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
 
     Each Newton step is solved by block elimination of the DOFs no bearing acts on
     (:func:`_condensed_step`, exact static condensation: one factorisation of their block
-    per damping value, then a 16 x 16 solve per step on the CWRU rig's 126 DOFs). An
+    per damping value, then a 16 x 16 solve per step on the CWRU rig, 125 free DOFs). An
     iteration that stalls (:data:`STALL_ITERATIONS` steps in a row below the tolerance
-    without lowering |r|) fails its increment at once, which is then cut as above. Against
-    the dense (n, n) solve of every step and no stall test (before 2026-12-15), the
-    equilibrium moved by <= 1.3e-11 relative on 1,000 draws of ``cwru_train`` and
-    ``mfpt_train`` (none failed either way), and the static solve took a third of the time.
+    that lower |r| by less than :data:`STALL_DECREASE` of it) fails its increment at once,
+    which is then cut as above. Against the dense (n, n) solve of every step and no stall
+    test (before 2026-12-15), the equilibrium moved by <= 1.3e-11 relative on 1,000 draws
+    of ``cwru_train`` and ``mfpt_train`` (none failed either way), and the static solve
+    took about a third of the time on the mean over 48 rig draws (half on the median).
 
     Raises
     ------
@@ -898,7 +918,7 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
         """Newton with line search from ``q`` to the equilibrium under ``lam`` x the load."""
         nonlocal total
         r, kb = residual(q, lam)
-        mu = 0.0  # Marquardt damping of the tangent: 0 = plain Newton
+        level = None  # Marquardt damping of the tangent (_damping): None = plain Newton
         watchdog, used_watchdog, stalled = None, False, 0
         for it in range(iterations):
             total += 1
@@ -911,7 +931,7 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
             # accepted: where no damping helps, the solve fails with the residual.
             for attempt in range(MAX_DAMPING_STEPS + 1):
                 dq = np.zeros(n)
-                dq[free] = _condensed_step(cond, kb, mu, reg, r[free])
+                dq[free] = _condensed_step(cond, kb, level, reg, r[free])
                 accepted = False
                 for alpha in (1.0, 0.5, 0.25):
                     q_try = q + alpha * dq
@@ -923,13 +943,13 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
                         accepted = True
                         break
                 if accepted:
-                    mu = 0.0 if mu <= MIN_DAMPING else mu / 10.0
+                    level = None if level is None or level == 0 else level - 1
                     break
                 if norm0 <= 1e-6 * scale_f:  # in equilibrium to the tolerance: round-off is left
                     q_try, r_try, kb_try, alpha = q, r, kb, 0.0
                     accepted = True
                     break
-                mu = MIN_DAMPING if mu == 0.0 else 10.0 * mu
+                level = 0 if level is None else level + 1
             # watchdog (Chamberlain et al., Math. Prog. Study 16, 1982): once per load step, where
             # no damped step lowers |r|, the plain Newton step is taken anyway (an unpreloaded
             # bearing has a zero Hertz tangent at zero deflection: its first step is far too long);
@@ -943,26 +963,28 @@ def _static_equilibrium(system: System, load_steps: int = 10, tolerance: float =
                     "that did not reduce it")
             if not accepted and watchdog is None and not used_watchdog:
                 dq = np.zeros(n)
-                dq[free] = _condensed_step(cond, kb, 0.0, reg, r[free])
+                dq[free] = _condensed_step(cond, kb, None, reg, r[free])
                 q_try, alpha = q + dq, 1.0
                 r_try, kb_try = residual(q_try, lam)
-                watchdog, used_watchdog, accepted, mu = (it, norm0), True, True, 0.0
+                watchdog, used_watchdog, accepted, level = (it, norm0), True, True, None
             if not accepted:
                 raise SimulationError(
                     f"static equilibrium: no step lowers the residual {norm0:.4g} N at load step {step}/{load_steps}, "
-                    f"Newton iteration {it + 1}, even with the tangent damped {mu / 10:.0e} x its diagonal")
+                    f"Newton iteration {it + 1}, even with the tangent damped {_damping(level - 1):.0e} x its diagonal")
             q, r, kb = q_try, r_try, kb_try
             rn = np.linalg.norm(r[free])
             small = np.linalg.norm(alpha * dq) <= tolerance * max(np.linalg.norm(q), 1e-12)
             if (small and rn <= 1e-6 * scale_f) or rn <= 1e-9 * scale_f:
                 break  # (balanced to 1 ppb: a direction of ~zero stiffness may still creep)
-            # stalled: a step below the tolerance that did not lower |r| leaves the state where it was,
-            # and the same state gives the same steps again (damping of ~1e15 x the diagonal)
-            stalled = stalled + 1 if small and rn >= norm0 else 0
+            # stalled: a step below the tolerance that lowers |r| by less than STALL_DECREASE of it
+            # (damping of ~1e15 x the diagonal: steps of ~1e-22 m, |r| down one rounding unit every
+            # few steps, or not at all) makes no progress that could end in convergence
+            stalled = stalled + 1 if small and rn > (1.0 - STALL_DECREASE) * norm0 else 0
             if stalled >= STALL_ITERATIONS:
                 raise SimulationError(
                     f"static equilibrium: stalled at load step {step}/{load_steps}: {STALL_ITERATIONS} Newton steps "
-                    f"in a row moved q by less than {tolerance:g} x |q| without lowering the residual {rn:.3g} N")
+                    f"in a row moved q by less than {tolerance:g} x |q| and lowered the residual {rn:.3g} N by less "
+                    f"than {STALL_DECREASE:g} of it")
         else:
             raise SimulationError(
                 f"static equilibrium did not converge at load step {step}/{load_steps} "
@@ -1022,6 +1044,8 @@ def describe_modes(system: System, shapes: np.ndarray, frequencies_hz) -> tuple:
     """
     groups = _energy_groups(system)
     shapes = np.asarray(shapes, float).reshape(system.n_dofs, -1)
+    if np.size(frequencies_hz) != shapes.shape[1]:
+        raise ValueError(f"describe_modes: {np.size(frequencies_hz)} frequencies for {shapes.shape[1]} mode shapes")
     e = shapes * (system.mass @ shapes)
     e = e / e.sum(axis=0)
     share = np.array([mask for _, mask in groups], float) @ e          # (groups, modes)

@@ -134,7 +134,7 @@ def test_static_solve_without_preload_converges():
     assert np.all(np.isfinite(static.displacement_m))
 
 
-def test_loose_lightly_preloaded_bearing_finds_its_equilibrium_by_cutting_the_load_increment():
+def test_loose_lightly_preloaded_bearing_finds_its_equilibrium_by_cutting_the_load_increment(monkeypatch):
     """The CWRU rig with the DE bearing 7.9 um loose, the wave washer at 43 N and twice gravity
     (a draw of recipes/cwru_train.toml): ten equal load increments leave Newton creeping along
     an almost stiffness-free direction (the solve failed before increments were cut). The
@@ -156,9 +156,14 @@ def test_loose_lightly_preloaded_bearing_finds_its_equilibrium_by_cutting_the_lo
     # the share the FE outer ring's axial support in its bore takes
     assert fb[0, 2] == pytest.approx(-fb[1, 2], rel=1e-6)
     assert 0.5 * 100.0 * scale < abs(fb[0, 2]) <= 100.0 * scale
-    # the first increment's Newton iteration stalls (steps of ~1e-20 m that leave |r| where it was):
-    # it is cut after STALL_ITERATIONS of them, not after all of its 300 iterations
-    assert static.iterations < 300
+    # the first increment's Newton iteration stalls (steps of ~1e-22 m, |r| down one rounding unit
+    # every few steps): cut after STALL_ITERATIONS of them, not after all of its 300 iterations, and
+    # to the same equilibrium
+    monkeypatch.setattr(sysmod, "STALL_ITERATIONS", 10 ** 9)
+    unstalled = static_equilibrium(system)
+    assert static.iterations <= unstalled.iterations - 250
+    np.testing.assert_allclose(static.displacement_m, unstalled.displacement_m, rtol=0,
+                               atol=1e-9 * np.abs(unstalled.displacement_m).max())
 
 
 def test_trapezoid_mesh_stiffness_from_the_recipe():
@@ -330,29 +335,56 @@ def test_scatter_on_the_coupled_dofs_gives_the_dense_force_bit_for_bit(recipe):
 
 
 @pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
-def test_condensed_newton_step_is_the_dense_damped_step(recipe):
+@pytest.mark.parametrize("pin_coupled", [False, True], ids=["free", "a-coupled-dof-pinned"])
+def test_condensed_newton_step_is_the_dense_damped_step(recipe, pin_coupled):
     """Block elimination of the DOFs no bearing acts on (static condensation, Guyan 1965) gives
     the damped Newton step −(K_t + μ |diag K_t|)⁻¹ r of the dense free tangent (the bearings
-    scattered on all DOFs), for plain Newton and damped steps alike; and the regularising
-    stiffness enters where the tangent is singular (unloaded, unpreloaded bearings)."""
+    scattered on all DOFs), for plain Newton and damped steps alike, also where one of the
+    bearings' DOFs is pinned (not free)."""
     system = assemble(load_recipe(recipe))
     rng = np.random.default_rng(5)
     k_lin = system.linear_stiffness()
-    free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
     coupling = sysmod._bearing_coupling(system)
+    pinned = list(system.pinned_dofs) + ([int(coupling.dofs[-1])] if pin_coupled else [])
+    free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), pinned))
     cond = sysmod._condensation(k_lin, free, coupling)
-    assert len(cond.c) == len(coupling.dofs) and len(cond.c) + len(cond.i) == len(free)
+    assert len(cond.c) == len(coupling.dofs) - pin_coupled and len(cond.c) + len(cond.i) == len(free)
     reg = np.zeros(len(cond.c))
-    for mu, scale in ((0.0, 1e-5), (1e-3, 1e-5), (1.0, 1e-6), (1e-3, 1e-5)):   # μ = 1e-3 again: its factor kept
+    for level, scale in ((None, 1e-5), (5, 1e-5), (8, 1e-6), (5, 1e-5)):   # level 5 again: its factor kept
         q = scale * rng.standard_normal(system.n_dofs)
+        q[pinned] = 0.0
         forces, stiff = sysmod.bearing_forces(system, q)
         _, k_ref = _dense_tangent(system, k_lin, free, forces, stiff)
         _, kb = sysmod._scatter(system, coupling, forces, stiff)
         r = rng.standard_normal(len(free))
+        mu = 0.0 if level is None else sysmod.MIN_DAMPING * 10.0 ** level
         a = k_ref + np.diag(mu * np.abs(np.diag(k_ref)))
-        step = sysmod._condensed_step(cond, kb, mu, reg, r)
+        step = sysmod._condensed_step(cond, kb, level, reg, r)
         np.testing.assert_allclose(a @ step, -r, rtol=0, atol=1e-8 * np.abs(r).max())
-    assert sorted(cond.internal) == [0.0, 1e-3, 1.0]
+    assert sorted(cond.internal, key=lambda k: -1 if k is None else k) == [None, 5, 8]
+
+
+def test_condensed_step_regularises_where_no_ball_is_loaded():
+    """Unloaded bearings without preload at q = 0: no ball touches, the shafts float, the tangent is
+    singular; the step is the dense solve with the regularising stiffness on the bearing DOFs."""
+    system = assemble(load_recipe(UNITY, {"bearings.*.preload_m": 0.0}))
+    k_lin = system.linear_stiffness()
+    free = np.flatnonzero(~np.isin(np.arange(system.n_dofs), system.pinned_dofs))
+    coupling = sysmod._bearing_coupling(system)
+    cond = sysmod._condensation(k_lin, free, coupling)
+    q = np.zeros(system.n_dofs)
+    forces, stiff = sysmod.bearing_forces(system, q)
+    assert not stiff.any()                                   # no ball loaded
+    _, k_ref = _dense_tangent(system, k_lin, free, forces, stiff)
+    _, kb = sysmod._scatter(system, coupling, forces, stiff)
+    reg_all = np.zeros(system.n_dofs)
+    for site in system.bearings:
+        reg_all[list(site.dofs)] = sysmod.REGULARISING_STIFFNESS_N_M
+    r = np.random.default_rng(6).standard_normal(len(free))
+    step = sysmod._condensed_step(cond, kb, None, reg_all[free][cond.c], r)
+    ref = -np.linalg.solve(k_ref + np.diag(reg_all[free]), r)
+    np.testing.assert_allclose(step, ref, rtol=1e-6, atol=1e-9 * np.abs(ref).max())
+    assert np.linalg.matrix_rank(k_ref) < len(free)          # without it the floating shafts have no step
 
 
 def test_a_shaft_no_bearing_holds_is_refused_in_one_line():
@@ -376,20 +408,44 @@ def test_bearing_forces_at_cage_angle_zero_use_the_kept_ball_angles():
     assert all(a.tobytes() == b.tobytes() for a, b in zip(kept, given))
 
 
+def _energy_shares(system, phi, groups):
+    """Each group's share of the kinetic energy φ ⊙ Mφ of a mode, summed DOF by DOF."""
+    per_dof = np.array([phi[d] * (system.mass[d] @ phi) for d in range(system.n_dofs)])
+    return np.array([per_dof[np.flatnonzero(mask)].sum() for _, mask in groups]) / per_dof.sum()
+
+
 def test_mode_descriptions_name_the_groups_holding_the_kinetic_energy(paper):
     """Each description names the DOF group with the largest share of the mode's kinetic energy
-    φ ⊙ Mφ (and its percentage), summed here DOF by DOF; the first mode is the train's
-    torsional rigid-body rotation (paper Table 2, mode 1)."""
+    (and its percentage), and the second where it holds more than 20 %; the first mode is the
+    train's torsional rigid-body rotation (paper Table 2, mode 1)."""
     modes = natural_modes(paper)
     groups = sysmod._energy_groups(paper)
     assert modes.descriptions[0] == "torsional rigid body"
-    for i in (1, 5, 20, 40):
-        phi = modes.shapes[:, i]
-        energy = [sum(phi[d] * (paper.mass[d] @ phi) for d in np.flatnonzero(mask)) for _, mask in groups]
-        energy = np.array(energy) / sum(phi[d] * (paper.mass[d] @ phi) for d in range(paper.n_dofs))
-        top = int(np.argmax(energy))
-        assert modes.descriptions[i].startswith(f"{groups[top][0]} {100 * energy[top]:.0f}%")
-        assert sysmod.describe_mode(paper, phi, modes.frequencies_hz[i]) == modes.descriptions[i]
+    seconds = 0
+    for i in range(1, 60):
+        share = _energy_shares(paper, modes.shapes[:, i], groups)
+        first, second = np.argsort(share)[::-1][:2]
+        text = f"{groups[first][0]} {100 * share[first]:.0f}%"
+        if share[second] > 0.2:
+            text += f" + {groups[second][0]} {100 * share[second]:.0f}%"
+            seconds += 1
+        assert modes.descriptions[i] == text
+        assert sysmod.describe_mode(paper, modes.shapes[:, i], modes.frequencies_hz[i]) == text
+    assert seconds > 0                                       # the second-group rule was exercised
+
+
+def test_floating_shafts_are_rigid_bodies_named_by_their_largest_group():
+    """Unloaded and without preload the shafts float in their bearings: 0 Hz modes that are not the
+    train's torsion are "rigid body (<the group with the largest share>)"."""
+    system = assemble(load_recipe(UNITY, {"bearings.*.preload_m": 0.0, "operating.input_torque_nm": 0.0}))
+    object.__setattr__(system, "static", static_equilibrium(system))
+    modes = natural_modes(system)
+    groups = sysmod._energy_groups(system)
+    rigid = [i for i in np.flatnonzero(modes.frequencies_hz == 0.0) if modes.descriptions[i] != "torsional rigid body"]
+    assert rigid
+    for i in rigid:
+        share = _energy_shares(system, modes.shapes[:, i], groups)
+        assert modes.descriptions[i] == f"rigid body ({groups[int(np.argmax(share))][0]})"
 
 
 @pytest.mark.parametrize("recipe", [CWRU, PAPER], ids=["housings", "meshes"])
