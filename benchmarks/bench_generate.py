@@ -97,14 +97,14 @@ MEASURED = {
                     "2_cores": {"sim_s_per_wall_s": 24.1, "outside_kernel_share": 0.501, "features_share": 0.156,
                                 "encode_share": 0.110, "start_idle_consolidate_share": 0.126}, "speedup": 1.85},
 }
-#: the rig's record (recipes/cwru_train.toml, 192 scenarios), 2026-12-15 13:39-13:42 UTC, load 1.1-1.7 (the
-#: bench's own): after the condensed static solve (f8be604); "tree_before": the cheaper System build
+#: the rig's record (recipes/cwru_train.toml, 192 scenarios), 2026-12-15 14:25-14:27 UTC, load 1.0-1.5 (the
+#: bench's own): after the condensed static solve (a8f8670); "tree_before": the cheaper System build
 #: (b455a51), 12:08-12:13 UTC, load 1.2-1.6
 MEASURED_RIG = {
-    "when": "2026-12-15 13:39-13:42 UTC, load 1.1-1.7",
-    "now": {"one_core": {"sim_s_per_wall_s": 8.1, "outside_kernel_share": 0.656, "system_share": 0.190},
-            "2_cores": {"sim_s_per_wall_s": 16.0, "outside_kernel_share": 0.665, "system_share": 0.157},
-            "speedup": 1.98},
+    "when": "2026-12-15 14:25-14:27 UTC, load 1.0-1.5",
+    "now": {"one_core": {"sim_s_per_wall_s": 8.2, "outside_kernel_share": 0.636, "system_share": 0.170},
+            "2_cores": {"sim_s_per_wall_s": 16.1, "outside_kernel_share": 0.661, "system_share": 0.150},
+            "speedup": 1.97},
     "tree_before": {"one_core": {"sim_s_per_wall_s": 6.9, "outside_kernel_share": 0.710, "system_share": 0.325},
                     "2_cores": {"sim_s_per_wall_s": 12.8, "outside_kernel_share": 0.728, "system_share": 0.305},
                     "speedup": 1.85},
