@@ -32,8 +32,9 @@ Protocol (README, "Sim-to-real"):
 Run: ``python benchmarks/sim_to_real.py --recordings PATH [PATH ...] [--cache DIR]`` or
 ``make sim2real REAL=DIR`` (every ``*.parquet`` of DIR). The training sets are cached in
 ``--cache`` (default ``data/sim2real``) and reused while they are of the same recipe and
-faultgen; one that ``faultgen generate --resume`` refuses (made from an older state of the
-recipe, its schema or the sampler) is moved to ``<name>.stale`` and generated afresh.
+faultgen code; one that ``faultgen generate --resume`` refuses (made from another state of
+the recipe, its schema, the sampler or the code) is moved to ``<name>.stale`` and generated
+afresh.
 ``--reuse`` takes a complete cached training set as it is, without asking ``faultgen
 generate``, and records its fingerprint in the results.
 
@@ -70,7 +71,7 @@ TARGETS = {"cwru all": ("macro_f1", 0.80), "cwru diagnosable": ("accuracy", 0.97
 
 
 #: what ``generate --resume`` says of a cached training set of another recipe or scenario plan
-STALE_CACHE_MESSAGES = ("was made from another recipe", "has another scenario plan")
+STALE_CACHE_MESSAGES = ("was made from another recipe", "was made by other faultgen code", "has another scenario plan")
 
 
 def faultgen(*args: str) -> str:
@@ -126,7 +127,8 @@ def models(data: Path, channel: str, cache: Path) -> dict:
 def dataset_facts(data: Path) -> dict:
     """What a training set was made from (its dataset.json)."""
     info = json.loads((data / "dataset.json").read_text())
-    return {k: info.get(k) for k in ("recipe_fingerprint", "plan_hash", "created", "completed", "faultgen_version")}
+    return {k: info.get(k) for k in ("recipe_fingerprint", "code_fingerprint", "plan_hash", "created", "completed",
+                                     "faultgen_version")}
 
 
 def severity(data: Path, channel: str, cache: Path, rec: str, truth: pd.DataFrame, short: str) -> dict | None:

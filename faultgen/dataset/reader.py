@@ -123,6 +123,7 @@ def consolidate(dd: "w.DatasetDir", plan_doc: dict, recipe, base, planned, param
         "created": plan_doc.get("created"),
         "completed": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "recipe_fingerprint": plan_doc["recipe_fingerprint"],
+        "code_fingerprint": plan_doc.get("code_fingerprint"),
         "plan_hash": plan_doc["plan_hash"],
         "recipe": recipe.to_dict(),
         "sampling": recipe.to_dict()["sampling"],

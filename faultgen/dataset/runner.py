@@ -576,6 +576,7 @@ def generate(recipe, out, *, jobs: int | None = None, backend: str = "loky", sch
         plan_doc = {
             "schema_version": w.DATASET_SCHEMA_VERSION,
             "recipe_fingerprint": recipe.fingerprint(),
+            "code_fingerprint": w.code_fingerprint(),
             "plan_hash": _plan_hash(scenarios, chunks),
             "scenarios": len(scenarios),
             "chunk_size": chunk_size,

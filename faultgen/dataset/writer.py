@@ -48,6 +48,23 @@ import numpy as np
 from ..errors import InputError
 from ..storage import atomic_write_bytes, atomic_write_text, commit_temporary, dumps, is_temporary, json_restore
 
+
+def code_fingerprint() -> str:
+    """sha256 (16 hex digits) of the faultgen package's Python source that made a dataset.
+
+    The version number does not change between commits, and the same recipe run by other
+    code is other data (a solver change moves every trajectory at round-off): ``generate
+    --resume`` finishes a run, or accepts a complete dataset, only with the code that began
+    it. Every ``*.py`` file below the package, by relative path and bytes, in sorted order.
+    """
+    import hashlib
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
 __all__ = ["LABEL_COLUMNS", "DatasetDir", "label_schema", "features_table", "features_part", "signals_table",
            "table_to_parquet_bytes", "table_to_ipc_bytes", "scenarios_table", "atomic_write_bytes",
            "DIAGNOSTIC_QUANTITIES", "SAMPLE_TYPES", "stored_channels", "encode_channel", "decode_channel",
@@ -586,6 +603,10 @@ class DatasetDir:
             raise InputError(f"generate --resume: {root} was made from another recipe (fingerprint "
                              f"{old.get('recipe_fingerprint')}, this recipe {plan_doc['recipe_fingerprint']}); "
                              f"allowed the same recipe and --set overrides as the interrupted run")
+        if old.get("code_fingerprint") != plan_doc["code_fingerprint"]:
+            raise InputError(f"generate --resume: {root} was made by other faultgen code (code fingerprint "
+                             f"{old.get('code_fingerprint')}, this code {plan_doc['code_fingerprint']}); allowed "
+                             f"the faultgen code of the interrupted run, or a new --out for this one")
         if old.get("plan_hash") != plan_doc["plan_hash"]:
             raise InputError(f"generate --resume: {root} has another scenario plan (plan {old.get('plan_hash')}, "
                              f"now {plan_doc['plan_hash']}); allowed the faultgen version of the interrupted run")

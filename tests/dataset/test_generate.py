@@ -224,6 +224,26 @@ def test_existing_directories_are_refused_and_left_alone(reference, tiny_recipe,
     assert listing(out) == before
 
 
+def test_resume_refuses_a_dataset_made_by_other_code(reference, tiny_recipe, tmp_path):
+    """The same recipe run by other faultgen code is other data: --resume neither finishes nor
+    accepts a dataset whose code fingerprint differs, and writes nothing."""
+    import shutil
+
+    from faultgen.dataset import writer
+
+    out, _ = reference
+    info = json.loads((out / "dataset.json").read_text())
+    assert info["code_fingerprint"] == writer.code_fingerprint() and len(info["code_fingerprint"]) == 16
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    info["code_fingerprint"] = "0" * 16
+    (copy / "dataset.json").write_text(json.dumps(info))
+    before = listing(copy)
+    with pytest.raises(InputError, match=r"was made by other faultgen code \(code fingerprint 0{16}, this code "):
+        generate(tiny_recipe, copy, jobs=1, quiet=True, resume=True)
+    assert listing(copy) == before
+
+
 def test_bad_arguments(tiny_recipe, tmp_path):
     with pytest.raises(InputError, match="--jobs 0"):
         generate(tiny_recipe, tmp_path / "x", jobs=0)
