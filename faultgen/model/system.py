@@ -814,10 +814,12 @@ def _condensed_step(cond: _Condensation, kb: np.ndarray, level: int | None, reg:
 
 
 # --------------------------------------------------------------------------- static equilibrium
-#: stiffness added to the bearing DOFs of the static solve's tangent (never to its residual) while
-#: it is far from equilibrium: it keeps the tangent invertible where no ball is loaded, and it
-#: bounds the first steps of a shaft that floats in its bearings' clearance (F / k: a gravity load
-#: of 60 N moves it 60 um per iteration at 1e6 N/m, where 1e3 N/m threw it 60 mm deep into the races)
+#: stiffness added to the bearing DOFs of the static solve's tangent (never to its residual) where
+#: the tangent is singular or ill-conditioned: it keeps the step finite where no ball is loaded. It
+#: does not bound the first steps of a shaft that floats in its bearings' clearance (F / k: a gravity
+#: load of 60 N gives a 60 mm step at 1e3 N/m, deep into the races): the line search, the
+#: Levenberg-Marquardt damping (MIN_DAMPING) and the watchdog of _static_equilibrium deal with such
+#: steps (a comment of 3f92931 argued for 1e6 N/m beside this value; every solve since used 1e3)
 REGULARISING_STIFFNESS_N_M = 1e3
 
 #: Newton iterations the static solve's watchdog allows for the residual to fall below its value
