@@ -70,7 +70,7 @@ CLASSES = ["none", "inner", "outer", "ball"]
 TARGETS = {"cwru all": ("macro_f1", 0.80), "cwru diagnosable": ("accuracy", 0.97), "mfpt all": ("accuracy", 0.93)}
 
 
-#: what ``generate --resume`` says of a cached training set of another recipe or scenario plan
+#: what ``generate --resume`` says of a cached training set of another recipe, code or scenario plan
 STALE_CACHE_MESSAGES = ("was made from another recipe", "was made by other faultgen code", "has another scenario plan")
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import InputError
 from ..storage import atomic_write_text, dumps, json_restore, write_parquet_atomic
 from . import writer as w
-from .sampler import param_column
+from .sampler import param_column, param_key
 
 __all__ = ["Dataset", "load_dataset", "inspect_dataset", "consolidate"]
 
@@ -210,7 +210,7 @@ class Dataset:
 
         overrides = {}
         for col in self.info.get("parameter_columns", []):
-            key = col.removeprefix("param__").replace("__", ".")
+            key = param_key(col)
             value = row[col]
             if value is None or (isinstance(value, float) and math.isnan(value)):
                 continue

@@ -70,7 +70,7 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = ["Scenario", "sample_scenarios", "plan_scenarios", "iter_plan", "scenario_recipe", "validate_space",
-           "param_column", "FAULT_TYPES", "MAX_SCENARIOS"]
+           "param_column", "param_key", "FAULT_TYPES", "MAX_SCENARIOS"]
 
 FAULT_TYPES = ("none", "inner", "outer", "ball")
 RANGE_KEYS = ("min", "max", "num", "log")
@@ -106,6 +106,11 @@ class Scenario:
 def param_column(dotted: str) -> str:
     """Column name of a sampled parameter: ``fault.phase_rad`` → ``param__fault__phase_rad``."""
     return "param__" + dotted.replace(".", "__")
+
+
+def param_key(column: str) -> str:
+    """The recipe key of a parameter column, :func:`param_column` inverted."""
+    return column.removeprefix("param__").replace("__", ".")
 
 
 # --------------------------------------------------------------------------- specs

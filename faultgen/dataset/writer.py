@@ -48,23 +48,6 @@ import numpy as np
 from ..errors import InputError
 from ..storage import atomic_write_bytes, atomic_write_text, commit_temporary, dumps, is_temporary, json_restore
 
-
-def code_fingerprint() -> str:
-    """sha256 (16 hex digits) of the faultgen package's Python source that made a dataset.
-
-    The version number does not change between commits, and the same recipe run by other
-    code is other data (a solver change moves every trajectory at round-off): ``generate
-    --resume`` finishes a run, or accepts a complete dataset, only with the code that began
-    it. Every ``*.py`` file below the package, by relative path and bytes, in sorted order.
-    """
-    import hashlib
-
-    root = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
-    return h.hexdigest()[:16]
-
 __all__ = ["LABEL_COLUMNS", "DatasetDir", "label_schema", "features_table", "features_part", "signals_table",
            "table_to_parquet_bytes", "table_to_ipc_bytes", "scenarios_table", "atomic_write_bytes",
            "DIAGNOSTIC_QUANTITIES", "SAMPLE_TYPES", "stored_channels", "encode_channel", "decode_channel",
@@ -83,6 +66,23 @@ FEATURES_ROW_GROUP_BYTES = 16 * 2 ** 20
 #: id and label columns (a dictionary attempt and min/max per float column cost more than the data)
 FEATURES_PARQUET_OPTIONS = {"compression": "zstd", "use_dictionary": ["fault_type", "fault_bearing", "fault_kind"],
                             "write_statistics": ["scenario_id", *LABEL_COLUMNS]}
+
+
+def code_fingerprint() -> str:
+    """sha256 (16 hex digits) of the faultgen package's Python source that made a dataset.
+
+    The version number does not change between commits, and the same recipe run by other
+    code is other data (a solver change moves every trajectory at round-off): ``generate
+    --resume`` finishes a run, or accepts a complete dataset, only with the code that began
+    it. Every ``*.py`` file below the package, by relative path and bytes, in sorted order.
+    """
+    import hashlib
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 def _pa():

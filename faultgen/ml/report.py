@@ -99,7 +99,9 @@ def split_sentence(ev: dict) -> str:
         return f"extrapolation: trained on {lo:.4g}-{hi:.4g} Hz, tested on {tlo:.4g}-{thi:.4g} Hz ({d['rule']})"
     if "column" in d:
         (a, b), (c, e) = d["test_ranges"]
-        return (f"held-out domain, {d['column'].removeprefix('param__').replace('__', '.')} "
+        from ..dataset.sampler import param_key
+
+        return (f"held-out domain, {param_key(d['column'])} "
                 f"(drawn {d['range'][0]:.4g}-{d['range'][1]:.4g}): tested on {a:.4g}-{b:.4g}, then on {c:.4g}-{e:.4g}, "
                 f"each trained on the rest ({d['not_drawn']} rows without it trained on in both); pooled out-of-fold "
                 f"predictions, n_train is the mean per fold")

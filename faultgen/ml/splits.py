@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..dataset.sampler import param_column, param_key
 from ..errors import InputError
 
 __all__ = ["SPLITS", "MAX_LEVELS", "N_BINS", "Fold", "Split", "levels", "speed_bins", "operating_groups",
@@ -223,7 +224,7 @@ def split_column(split: str) -> str | None:
     ``domain:<key>`` split, else None."""
     if not split.startswith(DOMAIN_PREFIX):
         return None
-    return "param__" + split[len(DOMAIN_PREFIX):].strip().replace(".", "__")
+    return param_column(split[len(DOMAIN_PREFIX):].strip())
 
 
 def with_split_column(features, scenarios, split: str):
@@ -242,8 +243,7 @@ def with_split_column(features, scenarios, split: str):
     if col is None or col in features.columns:
         return features
     if col not in scenarios.columns:
-        sampled = sorted(c.removeprefix("param__").replace("__", ".") for c in scenarios.columns
-                         if c.startswith("param__"))
+        sampled = sorted(param_key(c) for c in scenarios.columns if c.startswith("param__"))
         raise InputError(f"--split {split}: the dataset's recipe does not sample {split[len(DOMAIN_PREFIX):]}; "
                          f"allowed one of {', '.join(sampled) or '(no sampled key)'}")
     values = scenarios.set_index("scenario_id")[col]

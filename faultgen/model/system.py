@@ -750,7 +750,8 @@ class _Condensation(NamedTuple):
     k_ci: np.ndarray        #: K_lin between c and i, N/m
     k_ic: np.ndarray        #: K_lin between i and c, N/m
     k_ii: np.ndarray        #: K_lin on i, N/m
-    internal: dict          #: damping factor μ -> (Cholesky factor of K_ii + μ |diag K_ii|, its inverse times K_ic)
+    internal: dict          #: damping level (:func:`_damping`) -> (Cholesky factor of K_ii + μ |diag K_ii|,
+                            #: its inverse times K_ic)
 
 
 def _condensation(k_lin: np.ndarray, free: np.ndarray, coupling: _Coupling) -> _Condensation:
@@ -1064,11 +1065,6 @@ def describe_modes(system: System, shapes: np.ndarray, frequencies_hz) -> tuple:
             text += f" + {groups[order[1]][0]} {100 * share[order[1], j]:.0f}%"
         out.append(text)
     return tuple(out)
-
-
-def describe_mode(system: System, phi: np.ndarray, frequency_hz: float) -> str:
-    """:func:`describe_modes` of one mode shape ``phi`` (n,)."""
-    return describe_modes(system, phi, [frequency_hz])[0]
 
 
 def _mesh_energy(system: System, shapes: np.ndarray, lam: np.ndarray) -> np.ndarray:

@@ -397,7 +397,7 @@ def test_a_shaft_no_bearing_holds_is_refused_in_one_line():
     k_lin[inner, :] = k_lin[:, inner] = 0.0
     cond = sysmod._condensation(k_lin, free, coupling)
     with pytest.raises(SimulationError, match="no bearing holds"):
-        sysmod._internal_factor(cond, 0.0)
+        sysmod._internal_factor(cond, None)
 
 
 def test_bearing_forces_at_cage_angle_zero_use_the_kept_ball_angles():
@@ -430,7 +430,7 @@ def test_mode_descriptions_name_the_groups_holding_the_kinetic_energy(paper):
             text += f" + {groups[second][0]} {100 * share[second]:.0f}%"
             seconds += 1
         assert modes.descriptions[i] == text
-        assert sysmod.describe_mode(paper, modes.shapes[:, i], modes.frequencies_hz[i]) == text
+        assert sysmod.describe_modes(paper, modes.shapes[:, i], [modes.frequencies_hz[i]]) == (text,)
     assert seconds > 0                                       # the second-group rule was exercised
 
 
